@@ -62,3 +62,10 @@ def stress_from_pressure(pressure_voigt: np.ndarray) -> np.ndarray:
 def connectivity(n_bonds: int, n_bonded_nodes: int) -> float:
     """Average connectivity z = 2 Nb / N over bonded nodes (0 for an empty network)."""
     return 2.0 * n_bonds / n_bonded_nodes if n_bonded_nodes else 0.0
+
+
+def crosslink_connectivity(n_bonds: int, n_bonded_nodes: int, n_degree2: int) -> float:
+    """Connectivity over crosslinks: z = 2 Nb / N with every degree-2 node contracted (a node
+    joining just two bonds is no crosslink; its two bonds count as one), i.e.
+    2 (Nb - N2) / (N - N2). The Mikado convention (paper: z ~ 3.4 at rho = 7)."""
+    return connectivity(n_bonds - n_degree2, n_bonded_nodes - n_degree2)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .conventions import SHEAR_TILT, connectivity
+from .conventions import SHEAR_TILT, connectivity, crosslink_connectivity
 from .errors import ParameterError
 
 NO_FIBER = -1
@@ -182,6 +182,13 @@ class Network:
     def z(self) -> float:
         """Average connectivity z = 2 Nb / N over nodes with at least one bond."""
         return connectivity(self.n_bonds, int((self.degree() > 0).sum()))
+
+    @property
+    def z_crosslinks(self) -> float:
+        """Connectivity over crosslinks, degree-2 nodes contracted
+        (:func:`lmpfiber.conventions.crosslink_connectivity`; the Mikado convention)."""
+        deg = self.degree()
+        return crosslink_connectivity(self.n_bonds, int((deg > 0).sum()), int((deg == 2).sum()))
 
     # -- geometry ----------------------------------------------------------------------------
     def bond_vectors(self, positions: np.ndarray | None = None, box: Box | None = None) -> np.ndarray:

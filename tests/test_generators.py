@@ -1,4 +1,5 @@
-"""Tests of the network generators: triangular lattice, phantomization, cutting, dilution."""
+"""Tests of the network generators: triangular lattice, phantomization, cutting, dilution,
+fiber-chain merging."""
 
 import time
 
@@ -6,7 +7,8 @@ import numpy as np
 import pytest
 
 from lmpfiber.errors import ParameterError
-from lmpfiber.generators import MODELS, dilute, generate, prune_dangling, triangular
+from lmpfiber.generators import (MODELS, dilute, generate, merge_collinear, prune_dangling,
+                                 triangular)
 from lmpfiber.network import Box, Network
 
 W_PHANTOM = 30  # phantomization chains bonds longer than half the box for small W
@@ -179,3 +181,37 @@ def test_dilute_prunes_input_first():
     net = tiny([[0, 1], [1, 2], [2, 0], [2, 3], [3, 4], [4, 2], [4, 5]])
     out = dilute(net, z=2.4, rng=np.random.default_rng(0))
     assert out.n_bonds == 6 and out.degree().min() >= 2
+
+
+def test_merge_collinear_chain_only():
+    # quadrilateral 0-1-2-3: node 1 sits inside straight fiber 0 (bonds 0-1, 1-2); nodes 0, 2, 3
+    # have degree 2 too but join two fibers at an angle (kinks), so only node 1 is merged
+    pos = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0], [3.0, 2.0]]) + 1.0
+    net = Network(pos, Box((20.0, 20.0)), [[0, 1], [1, 2], [2, 3], [3, 0]],
+                  [1.0, 2.0, 2.0, np.sqrt(13.0)], [0, 0, 1, 2])
+    merged = merge_collinear(net)
+    np.testing.assert_array_equal(merged.positions, pos[[0, 2, 3]])
+    assert sorted(map(sorted, merged.bonds.tolist())) == [[0, 1], [0, 2], [1, 2]]
+    np.testing.assert_allclose(merged.rest_lengths.sum(), net.rest_lengths.sum(), rtol=1e-15)
+    assert 3.0 in merged.rest_lengths.tolist() and merged.fibers.tolist().count(0) == 1
+    assert_stress_free(merged)
+    assert merge_collinear(merged) is merged
+    # a kinked fiber (0.02 rad at node 1) is not a chain: the merged bond would be prestressed
+    bent = net.with_positions(pos + [[0.0, 0.0], [0.0, 0.01], [0.0, 0.0], [0.0, 0.0]])
+    kinked = Network(bent.positions, bent.box, bent.bonds, bent.bond_lengths(), bent.fibers)
+    assert merge_collinear(kinked) is kinked
+
+
+def test_merge_collinear_refuses_ring():
+    # one straight fiber closed through the periodic box, every node of degree 2
+    net = Network([[0.5, 1.0], [1.5, 1.0], [2.5, 1.0]], Box((3.0, 20.0)),
+                  [[0, 1], [1, 2], [2, 0]], [1.0, 1.0, 1.0], [0, 0, 0])
+    with pytest.raises(ParameterError) as err:
+        merge_collinear(net)
+    assert err.value.name == "fibers"
+
+
+def test_triangular_keeps_degree_two_nodes():
+    # the lattice z convention counts every node: dilution leaves straight-through nodes as they are
+    net = triangular(W=12, z=3.3, seed=1)
+    assert merge_collinear(net).n_nodes < net.n_nodes

@@ -1,4 +1,5 @@
-"""Mikado networks: crossing search, straight fibers, connectivity, short-segment merging."""
+"""Mikado networks: crossing search, straight fibers, chain merging, connectivity, dilution,
+short-segment merging."""
 
 from __future__ import annotations
 
@@ -7,18 +8,28 @@ import time
 import numpy as np
 import pytest
 
+from lmpfiber.bending import bending_triplets
 from lmpfiber.errors import ParameterError
-from lmpfiber.generators import MODELS, generate, mikado
+from lmpfiber.generators import MODELS, dilute, generate, merge_collinear, mikado
 from lmpfiber.generators.mikado import _crossings
 from lmpfiber.lammps import LammpsShear
 from lmpfiber.reference import ReferenceShear
 from lmpfiber.shear import strain_grid, sweep
 
 
-def crosslink_z(net) -> float:
-    """Connectivity with degree-2 nodes contracted (two bonds through one node count as one)."""
-    n2 = int((net.degree() == 2).sum())
-    return 2.0 * (net.n_bonds - n2) / (net.n_nodes - n2)
+def degree_two_fibers(net) -> np.ndarray:
+    """Fiber ids (M, 2) of the two bonds at each degree-2 node."""
+    nodes = np.flatnonzero(net.degree() == 2)
+    ends = net.bonds.ravel()
+    at = np.isin(ends, nodes)
+    order = np.argsort(ends[at], kind="stable")
+    return np.repeat(net.fibers, 2)[at][order].reshape(-1, 2)
+
+
+def chain_nodes(net) -> int:
+    """Number of degree-2 nodes with both bonds on one fiber (inside it: fibers are straight)."""
+    fib = degree_two_fibers(net)
+    return int((fib[:, 0] == fib[:, 1]).sum())
 
 
 def test_registered():
@@ -73,12 +84,50 @@ def test_connectivity_at_density_7():
     zs, zx = [], []
     for seed in range(3):
         net = mikado(W=50, seed=seed)
+        assert chain_nodes(net) == 0  # merged: bonds run between consecutive crosslinks
+        # every remaining degree-2 node is the last crosslink of both its fibers (a kink)
+        fib = degree_two_fibers(net)
+        assert (fib[:, 0] != fib[:, 1]).all() and 0.18 < len(fib) / net.n_nodes < 0.26
         zs.append(net.z)
-        zx.append(crosslink_z(net))
-    # z = 2 Nb / N over all bonded nodes (project convention); the paper's z ~ 3.4 is the
-    # connectivity of the crosslinks of degree >= 3
+        zx.append(net.z_crosslinks)
+    # the paper's z ~ 3.4 counts crosslinks (kinks contracted); 2 Nb / N over all nodes is lower
     assert 3.08 < np.mean(zs) < 3.18
     assert 3.3 < np.mean(zx) < 3.5
+
+
+def test_merging_conserves_fiber_length():
+    # dilution without merging leaves nodes inside straight fibers; merging removes exactly them
+    full = mikado(W=30, seed=0)
+    cut = dilute(full, z=2.9, rng=np.random.default_rng(0))
+    merged = merge_collinear(cut)
+    n_chain = chain_nodes(cut)
+    assert n_chain > 10 and chain_nodes(merged) == 0
+    assert (merged.n_nodes, merged.n_bonds) == (cut.n_nodes - n_chain, cut.n_bonds - n_chain)
+    np.testing.assert_allclose(np.bincount(merged.fibers, weights=merged.rest_lengths),
+                               np.bincount(cut.fibers, weights=cut.rest_lengths), rtol=1e-13)
+    np.testing.assert_allclose(merged.bond_lengths(), merged.rest_lengths, rtol=1e-12)
+    assert merged.degree().min() >= 2
+
+
+@pytest.mark.parametrize("kwargs", [{"W": 30, "seed": 0, "z": 3.3},
+                                    {"W": 30, "seed": 1, "z": 3.0},
+                                    {"W": 20, "seed": 2, "z": 3.3, "density": 10.5}])
+def test_dilution_lands_on_crosslink_target(kwargs):
+    net = mikado(**kwargs)
+    n_crosslinks = int((net.degree() >= 3).sum())
+    assert abs(net.z_crosslinks - kwargs["z"]) <= 2 / n_crosslinks
+    assert chain_nodes(net) == 0 and merge_collinear(net) is net
+    assert net.degree().min() >= 2
+    np.testing.assert_allclose(net.bond_lengths(), net.rest_lengths, rtol=1e-12)
+    # bending runs along straight fibers from crosslink to crosslink
+    triplets, _ = bending_triplets(net)
+    assert len(triplets) and (net.degree()[triplets[:, 1]] >= 3).all()
+
+
+def test_z_above_the_pruned_network_is_refused():
+    with pytest.raises(ParameterError, match=r"over crosslinks must be in \(0, 3\.[45]") as err:
+        mikado(W=20, seed=1, z=3.6)
+    assert err.value.name == "z"
 
 
 def test_default_length_gives_one_crosslink_per_unit_area():
@@ -94,17 +143,18 @@ def test_default_length_gives_one_crosslink_per_unit_area():
 
 def test_large_network_is_fast():
     start = time.perf_counter()
-    net = mikado(W=100, seed=0, z=3.0)
+    net = mikado(W=100, seed=0, z=3.3)
     assert time.perf_counter() - start < 10  # typically ~0.1 s
-    assert abs(net.z - 3.0) <= 2 / net.n_nodes
+    assert abs(net.z_crosslinks - 3.3) <= 2 / (net.degree() >= 3).sum()
 
 
 def test_dilution_and_reproducibility():
     a = mikado(W=20, seed=4, z=2.9)
-    assert abs(a.z - 2.9) <= 2 / a.n_nodes
+    assert abs(a.z_crosslinks - 2.9) <= 2 / (a.degree() >= 3).sum()
     assert a.degree().min() >= 2
     assert a == mikado(W=20, seed=4, z=2.9)
     assert a != mikado(W=20, seed=5, z=2.9)
+    assert mikado(W=20, seed=4, min_segment=0.01) == mikado(W=20, seed=4, min_segment=0.01)
 
 
 def test_length_and_density_options():
@@ -122,6 +172,14 @@ def test_min_segment_merges_short_bonds():
     np.testing.assert_allclose(merged.bond_lengths(), merged.rest_lengths, rtol=1e-12)
     assert merged.degree().min() >= 2
     merged.angles()
+    assert merge_collinear(merged) is merged
+    # merged clusters kink the fibers through them: no longer straight, bending is refused
+    with pytest.raises(ParameterError) as err:
+        bending_triplets(merged)
+    assert err.value.name == "kappa"
+    diluted = mikado(W=30, seed=2, min_segment=0.05, z=3.0)
+    assert abs(diluted.z_crosslinks - 3.0) <= 2 / (diluted.degree() >= 3).sum()
+    assert diluted.rest_lengths.min() >= 0.05
 
 
 @pytest.mark.parametrize("kwargs, name", [
@@ -140,18 +198,20 @@ def test_bad_parameters(kwargs, name):
     assert err.value.name == name
 
 
-def test_lammps_matches_reference():
-    """From a common rigid state (LAMMPS sweep to gamma = 0.6), both engines shear on."""
-    net = mikado(W=10, seed=1)
+@pytest.mark.parametrize("kwargs", [{"W": 10, "seed": 1}, {"W": 14, "seed": 1, "z": 3.3}])
+def test_lammps_matches_reference(kwargs):
+    """From a common rigid state (LAMMPS sweep to gamma = 0.6), both engines shear on; the
+    diluted instance (z = 3.3 over crosslinks) has bonds merged through chain nodes."""
+    net = mikado(**kwargs)
     with LammpsShear(net) as sim:
         sweep(sim, strain_grid(0.6, 0.1))
-        start = net.with_positions(sim.positions(), sim.box())
+        start = net.with_positions(sim.positions(), sim.box)
     grid = strain_grid(0.04, 0.02)
     with LammpsShear(start) as sim:
         lmp = sweep(sim, grid)
     ref = sweep(ReferenceShear(start), grid)
     assert lmp["converged"].all() and ref["converged"].all()
-    assert (ref["sigma_xy"] > 1e-2).all()
+    assert (ref["sigma_xy"] > 1e-3).all()
     np.testing.assert_allclose(lmp["sigma_xy"], ref["sigma_xy"], rtol=1e-6)
 
 

@@ -10,7 +10,7 @@ from typing import Callable
 
 from ..errors import ParameterError
 from ..network import Network
-from .dilution import dilute, prune_dangling
+from .dilution import dilute, merge_collinear, prune_dangling
 from .mikado import mikado
 from .packing import packing
 from .triangular import triangular
@@ -32,4 +32,4 @@ def generate(model: str, **kwargs) -> Network:
 
 
 __all__ = ["MODELS", "generate", "triangular", "mikado", "voronoi", "packing", "dilute",
-           "prune_dangling"]
+           "merge_collinear", "prune_dangling"]

@@ -8,11 +8,19 @@ default L = rho / sqrt(pi), which makes the expected number of crosslinks, N rho
 W^2: one crosslink per unit area, as for the lattice, Voronoi and packing models, so that W
 means the same linear system size in every model.
 
-Connectivity: at rho = 7 the undiluted network has z = 2 Nb / N = 3.11-3.16 (W = 20-100) over
-all bonded nodes, the convention of :attr:`Network.z`; about 23% of the nodes have degree 2
-(crossings where both fibers end). Counting only crosslinks of degree >= 3 (chains through
-degree-2 nodes as one bond) gives 3.46, the paper's "z ~ 3.4"; z = 3.4 in the convention of
-:attr:`Network.z` needs rho ~ 10.5. Rest lengths are exponentially distributed down to ~0:
+Bonds are the fiber segments between consecutive crosslinks: a node left inside one straight
+fiber (degree 2, both bonds on that fiber; the other fiber's pieces pruned, here or by
+dilution) is merged away (:func:`~lmpfiber.generators.dilution.merge_collinear`, exact for
+central forces). Such nodes are rare in the undiluted network (~0.5% of the nodes), but
+dilution makes many.
+
+Connectivity: z of this model is counted over crosslinks, :attr:`Network.z_crosslinks`
+(degree-2 nodes contracted), as the paper's "z ~ 3.4 at rho = 7": about 22% of the nodes have
+degree 2 and are the last crosslink of both their fibers, a kink joining two fibers at an
+angle (a freely hinged two-bar that carries load once pulled straight, so it stays a node).
+At rho = 7 the crosslink connectivity is 3.46-3.47 (W = 20-100), while 2 Nb / N over all
+nodes (:attr:`Network.z`) is 3.11-3.15. The ``z`` of :func:`mikado` is the crosslink one.
+Rest lengths are exponentially distributed down to ~0:
 the smallest l0 of a network is ~ <l0> / Nb (1e-4 to 1e-6 at W = 100), see ``min_segment``.
 """
 
@@ -25,7 +33,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import ParameterError, check_range
 from ..network import Box, Network
-from .dilution import dilute, prune_dangling
+from .dilution import dilute, merge_collinear, prune_dangling
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -107,21 +115,26 @@ def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = 
     density      line density rho = N L^2 / W^2, > 0 (default 7, as in the paper)
     length       fiber length L in (0, W/2); default rho / sqrt(pi) (one crosslink per unit
                  area on average, see the module docstring)
-    z            target connectivity in (0, z_max] (z_max: connectivity after pruning); None
-                 keeps the undiluted network
+    z            target crosslink connectivity (:attr:`Network.z_crosslinks`) in (0, z_max]
+                 (z_max: that of the pruned network, ~3.46 at rho = 7); None keeps the
+                 undiluted network
     min_segment  if given (> 0), crosslinks closer than this along a fiber are merged into one
                  node at their centroid, repeatedly, until every rest length is >= min_segment.
-                 This removes the stiffest springs (K = mu / (2 l0)) at the price of changing
-                 the geometry: merged crosslinks join three or more fibers (degree up to 6,
-                 z rises slightly) and the fibers through them get a small kink (angle ~
-                 min_segment / l0 of the neighbouring bonds). None (default) keeps every
-                 crossing as it is.
+                 Applied after the nodes inside fibers are merged, so it only joins true
+                 crosslinks, and before dilution (which keeps l0 >= min_segment). This
+                 removes the stiffest springs (K = mu / (2 l0)) at the price of changing the
+                 geometry: merged crosslinks join three or more fibers (degree up to 6, z rises
+                 slightly) and the fibers through them get a small kink (angle ~ min_segment /
+                 l0 of the neighbouring bonds), so bending (straight fibers) is refused and a
+                 kinked degree-2 node left by dilution is kept, not merged. None (default)
+                 keeps every crossing as it is.
 
     Every crossing of two fibers is a freely hinged crosslink of degree <= 4; the bonds are the
     straight fiber segments between consecutive crosslinks (fiber id = fiber index), with rest
     length = the segment length as built (stress free). The fiber ends beyond the first and last
-    crosslinks carry no load and are not bonds; dangling bonds are pruned (full cascade), then
-    the network is diluted to ``z`` with :func:`dilute`.
+    crosslinks carry no load and are not bonds; dangling bonds are pruned (full cascade) and
+    nodes left inside a single fiber merged (module docstring), then the network is diluted to
+    ``z`` with :func:`dilute` (over crosslinks, within one bond) and merged again.
     """
     W = check_range("W", float(W), 0.0, None, lo_open=True)
     density = check_range("density", float(density), 0.0, None, lo_open=True)
@@ -147,9 +160,9 @@ def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = 
     bonds, fibers = _segments(pairs, arcs)
     box = Box((W, W))
     rest = np.linalg.norm(box.minimum_image(points[bonds[:, 1]] - points[bonds[:, 0]]), axis=1)
-    network = prune_dangling(Network(points, box, bonds, rest, fibers))
+    network = merge_collinear(prune_dangling(Network(points, box, bonds, rest, fibers)))
     if min_segment is not None:
-        network = _merge_short(network, float(min_segment))
+        network = merge_collinear(prune_dangling(_merge_short(network, float(min_segment))))
     if z is not None:
-        network = dilute(network, z=z, rng=rng)
-    return prune_dangling(network)
+        network = merge_collinear(dilute(network, z=z, rng=rng, crosslinks=True))
+    return network
