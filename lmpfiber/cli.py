@@ -185,23 +185,26 @@ def _sample_stem(model: str, kwargs: dict) -> str:
 
 
 def cmd_sample(args) -> None:
-    from dataclasses import asdict
+    from contextlib import ExitStack
+    from dataclasses import asdict, replace
     from .generators import generate
     from .lammps import LammpsShear, lammps_version
-    from .protocol import run_sample
-    from .records import record_exists, sample_metadata, write_record
+    from .protocol import run_bending_sample, run_sample
+    from .records import bending_metadata, record_exists, sample_metadata, write_record
     protocol = _protocol(args)
     minimizer = _minimizer(args)
     kwargs = _model_kwargs(args)
-    path = args.output / f"{_sample_stem(args.model, kwargs)}.json"
+    bending = args.kappa != 0
+    stem = _sample_stem(args.model, kwargs) + (f"_kappa{args.kappa:g}" if bending else "")
+    path = args.output / f"{stem}.json"
     if record_exists(path) and not args.force:
         print(f"{path}: record exists, skipped (--force to redo)", file=sys.stderr)
         return
     model = {"model": args.model, **kwargs}
     net = generate(**model)
-    args.output.mkdir(parents=True, exist_ok=True)
-    bar = _progress(1 + 2 * (protocol.bisections + len(protocol.excess_strains())),
-                    path.stem, args.quiet)
+    n = len(protocol.excess_strains())
+    per_direction = protocol.bisections + (2 + 2 * n if bending else n)
+    bar = _progress(1 + int(bending) + 2 * per_direction, path.stem, args.quiet)
 
     def show(row: dict) -> None:
         if row["phase"] == "bracketing":
@@ -210,23 +213,39 @@ def cmd_sample(args) -> None:
                             refresh=False)
         bar.update(1)
 
-    with LammpsShear(net, minimizer=minimizer, mu=args.mu) as sim:
-        run = run_sample(sim, protocol, on_step=show)
-    bar.close()
     engine = {"name": "lammps", "lammps_version": lammps_version(), "mu": args.mu,
               "minimizer": asdict(minimizer)}
-    write_record(path, run.table, sample_metadata(run, network=net, model=model,
-                                                  protocol=protocol, engine=engine))
+    with ExitStack() as stack:
+        if bending:  # the Newton polish is central-force only: FIRE polish for the sweeps
+            bend_min = replace(minimizer, polish="fire") if minimizer.polish == "newton" \
+                else minimizer
+            bend = stack.enter_context(LammpsShear(net, minimizer=bend_min, mu=args.mu,
+                                                   kappa=args.kappa))
+            engine["bending_minimizer"] = asdict(bend_min)
+        sim = stack.enter_context(LammpsShear(net, minimizer=minimizer, mu=args.mu))
+        args.output.mkdir(parents=True, exist_ok=True)
+        run = run_bending_sample(sim, bend, protocol, on_step=show) if bending \
+            else run_sample(sim, protocol, on_step=show)
+    bar.close()
+    metadata = bending_metadata if bending else sample_metadata
+    write_record(path, run.table, metadata(run, network=net, model=model, protocol=protocol,
+                                           engine=engine))
     c = run.critical
-    print(f"{path}: gamma_c = {c[1].gamma_c:.9g} / {c[-1].gamma_c:.9g}, K_c = "
-          f"{c[1].K_c:.4g} / {c[-1].K_c:.4g} (positive / negative), {run.seconds:.1f} s",
+    what = f"kappa~ = {run.kappa_reduced:.3g}, central-force " if bending else ""
+    seconds = run.seconds["total"] if bending else run.seconds
+    print(f"{path}: {what}gamma_c = {c[1].gamma_c:.9g} / {c[-1].gamma_c:.9g}, K_c = "
+          f"{c[1].K_c:.4g} / {c[-1].K_c:.4g} (positive / negative), {seconds:.1f} s",
           file=sys.stderr)
 
 
 def cmd_plot(args) -> None:
-    from .plots import plot_record
+    from .plots import plot_bending, plot_record
     from .records import read_record
-    plot_record(read_record(args.record), args.output)
+    records = [read_record(path) for path in args.records]
+    if len(records) == 1 and records[0].kappa == 0:
+        plot_record(records[0], args.output)
+    else:
+        plot_bending(records, args.output)
     print(f"{args.output}: written", file=sys.stderr)
 
 
@@ -246,18 +265,25 @@ def _add_protocol_commands(sub) -> None:
                                       "it and write the sample record")
     s.add_argument("model", choices=sorted(MODELS), help="network model")
     s.add_argument("--W", type=int, required=True, help="system size")
-    s.add_argument("--z", type=float, default=None, help="target connectivity")
+    s.add_argument("--z", type=float, default=None,
+                   help="target connectivity (mikado: over crosslinks)")
     s.add_argument("--seed", type=int, required=True, help="random seed")
     _add_model_options(s)
     _add_protocol(s)
     _add_minimizer(s, polish="newton")
+    s.add_argument("--kappa", type=float, default=0.0,
+                   help="bending rigidity along fibers, energy x length (default 0: central "
+                        "forces). > 0: central-force gamma_c first, then sweeps below and above "
+                        "it with bending (FIRE polish instead of newton); stem gets _kappa<K>")
     s.add_argument("-o", "--output", type=Path, required=True, help="folder of the records")
     s.add_argument("--force", action="store_true", help="redo a sample whose record exists")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_sample)
 
-    p = sub.add_parser("plot", help="E, sigma, K vs gamma - gamma_c and psi vs gamma (PNG)")
-    p.add_argument("record", type=Path, help="sample record (<stem>.json)")
+    p = sub.add_parser("plot", help="one sample: E, sigma, K vs gamma - gamma_c and psi vs "
+                                    "gamma; several or bending records of one network: K vs "
+                                    "|gamma - gamma_c| per kappa (PNG)")
+    p.add_argument("records", type=Path, nargs="+", help="sample records (<stem>.json)")
     p.add_argument("-o", "--output", type=Path, required=True, help="PNG file to write")
     p.set_defaults(func=cmd_plot)
 
@@ -276,7 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("model", help=f"network model: {', '.join(sorted(MODELS))}")
     g.add_argument("--W", type=int, required=True,
                    help="system size: box side in length units (triangular: lattice size)")
-    g.add_argument("--z", type=float, default=None, help="target connectivity (default: no dilution)")
+    g.add_argument("--z", type=float, default=None,
+                   help="target connectivity, mikado: over crosslinks (default: no dilution)")
     g.add_argument("--seed", type=int, required=True, help="random seed")
     _add_model_options(g)
     g.add_argument("-o", "--output", type=Path, required=True, help="data file to write")

@@ -18,7 +18,9 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   (gamma_lo floppy, gamma_hi rigid), width ``dgamma / 2**bisections``.
 * **Sweep.** From the last floppy configuration, shear step-wise to gamma_c + s Dgamma for
   log-spaced Dgamma (``excess_min`` .. ``excess_max``, ``per_decade`` points per decade),
-  s = +1 or -1 the direction; each direction has its own gamma_c.
+  s = +1 or -1 the direction; each direction has its own gamma_c. A sweep step that does
+  not converge (after the retries) ends that sweep, not the sample: the rows relaxed so far
+  are kept and ``CriticalStrain.sweep_stop`` holds the error.
 * **K_c = K at gamma_c+**: :func:`critical_modulus`, the first entry of
   :func:`lmpfiber.shear.differential_modulus` on the sweep, i.e. the one-sided first-order
   difference (sigma_2 - sigma_1) / (gamma_2 - gamma_1) between the two sweep points nearest
@@ -29,6 +31,10 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   its bond forces being minimizer residue), moments M_1..M_3, and the differential
   nonaffinity dGamma of the step that produced the state, from the configuration it was
   sheared from (for bisection steps: the restored floppy one).
+* **Bending sample** (:func:`run_bending_sample`): gamma_c of each direction from a
+  central-force engine as above, then the same network with bending (kappa > 0) sheared
+  through gamma_c - s Dgamma (Dgamma descending, phase ``below``) and on through
+  gamma_c + s Dgamma (ascending, phase ``above``); K per side.
 """
 
 from __future__ import annotations
@@ -41,11 +47,12 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
+from .bending import reduced_kappa
 from .conventions import shear_component
 from .errors import ConvergenceError, ParameterError, check_range
 from .observables import (PSI_REL_TOL, bond_tensions, differential_nonaffinity,
                           force_histogram, force_moments, nonaffine_displacements,
-                          participation, strained_box)
+                          participation)
 from .shear import ShearEngine, StepResult, differential_modulus
 
 #: Phases of the protocol, in the order they run for each direction.
@@ -119,6 +126,8 @@ class CriticalStrain:
     floppy_sigma_max  largest |sigma_s| of the states classified floppy (minimizer residue,
                     or a state just above gamma_c whose stress is still below the threshold)
     seconds         wall time per phase (bracketing, bisection, sweep)
+    sweep_stop      None if the sweep reached excess_max; else the ConvergenceError that ended
+                    it (its rows so far are kept; K_c is NaN if fewer than two points)
     """
 
     direction: int
@@ -132,6 +141,7 @@ class CriticalStrain:
     bisections: int
     floppy_sigma_max: float
     seconds: dict[str, float] = field(default_factory=dict)
+    sweep_stop: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -153,7 +163,7 @@ class _Runner:
         self.p = protocol
         self.on_step = on_step
         self.network = engine.network
-        self.mu = float(engine.mu)  # both engines have it; ShearEngine does not declare it
+        self.mu = float(engine.mu)
         self.component = shear_component(self.network.dim)
         self.length = float(self.network.rest_lengths.mean())
         self.rows: list[dict] = []
@@ -179,7 +189,7 @@ class _Runner:
         sigma = step.sigma(self.component)
         rigid = abs(sigma) >= self.p.threshold
         pos = self.engine.positions()
-        box = strained_box(self.network.box, step.gamma)
+        box = self.engine.box
         f = bond_tensions(self.network, pos, box, self.mu)
         self.forces = f
         dgamma = step.gamma - start_gamma
@@ -240,26 +250,51 @@ class _Runner:
         gamma_c = 0.5 * (lo + hi)
         eng.restore_state(floppy)
         sweep_start = len(self.rows)
-        at_critical = None
+        at_critical, sweep_stop = None, None
         for d in excess:
-            self.relaxed(gamma_c + direction * float(d), "sweep", direction)
+            try:
+                self.relaxed(gamma_c + direction * float(d), "sweep", direction)
+            except ConvergenceError as err:  # gamma_c and the states relaxed so far stand
+                sweep_stop = str(err)
+                break
             if at_critical is None:
                 at_critical = self.forces
         seconds["sweep"] = time.perf_counter() - t0
-        sweep = self.rows[sweep_start:]
-        gam = np.array([r["gamma"] for r in sweep])
-        sig = np.array([r[f"sigma_{self.component}"] for r in sweep])
-        for r, K in zip(sweep, differential_modulus(gam, sig)):
-            r["K"] = float(K)
-        for r in self.rows[first_row:]:
-            r["gamma_c"] = gamma_c
-            r["excess"] = direction * (r["gamma"] - gamma_c)
+        gam, sig = self._modulus(self.rows[sweep_start:])
+        self._mark_excess(self.rows[first_row:], direction, gamma_c)
         result = CriticalStrain(
             direction=direction, gamma_c=gamma_c, gamma_lo=lo, gamma_hi=hi, width=abs(hi - lo),
             K_c=critical_modulus(gam, sig), minimizations=sum(r["runs"] for r in spent),
             iterations=sum(r["iterations"] for r in spent), bisections=p.bisections,
-            floppy_sigma_max=floppy_max, seconds=seconds)
+            floppy_sigma_max=floppy_max, seconds=seconds, sweep_stop=sweep_stop)
         return result, at_critical
+
+    def sides(self, direction: int, gamma_c: float, excess: np.ndarray) -> None:
+        """From the current (gamma = 0) state: shear to gamma_c - s Dgamma for the Dgamma of
+        ``excess`` below |gamma_c|, descending (phase ``below``), then on to gamma_c + s Dgamma,
+        ascending (``above``); s = ``direction``. K per side."""
+        below = excess[excess < abs(gamma_c)][::-1]
+        for phase, signed in (("below", -below), ("above", excess)):
+            first = len(self.rows)
+            for d in signed:
+                self.relaxed(gamma_c + direction * float(d), phase, direction)
+            self._modulus(self.rows[first:])
+            self._mark_excess(self.rows[first:], direction, gamma_c)
+
+    def _modulus(self, rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+        """Set K = d sigma_s / d gamma on consecutive ``rows``; return their gamma, sigma_s."""
+        gam = np.array([r["gamma"] for r in rows])
+        sig = np.array([r[f"sigma_{self.component}"] for r in rows])
+        for r, K in zip(rows, differential_modulus(gam, sig)):
+            r["K"] = float(K)
+        return gam, sig
+
+    @staticmethod
+    def _mark_excess(rows: list[dict], direction: int, gamma_c: float) -> None:
+        """gamma_c and excess = direction (gamma - gamma_c): > 0 on the rigid side."""
+        for r in rows:
+            r["gamma_c"] = gamma_c
+            r["excess"] = direction * (r["gamma"] - gamma_c)
 
     def table(self) -> pd.DataFrame:
         table = pd.DataFrame(self.rows)
@@ -286,15 +321,31 @@ def _check_direction(direction: int) -> int:
     return int(direction)
 
 
+def _each_direction(runner: _Runner, directions: tuple[int, ...],
+                    run: Callable[[int], Any]) -> dict[int, Any]:
+    """Relax at gamma = 0 (:func:`_start`), then ``run(d)`` for each direction, each from
+    the relaxed gamma = 0 state; results keyed by direction."""
+    directions = tuple(_check_direction(d) for d in directions)
+    state0 = _start(runner)
+    results = {}
+    for i, d in enumerate(directions):
+        if i:
+            runner.engine.restore_state(state0)
+        results[d] = run(d)
+    return results
+
+
 def critical_strain(engine: ShearEngine, protocol: Protocol = Protocol(), *,
                     direction: int = 1, on_step: Callable[[dict], None] | None = None
                     ) -> CriticalStrain:
     """gamma_c, bracket and K_c of one direction; the sweep is cut to its first two points
     (all K_c needs). ``engine`` must hold the undeformed network (gamma = 0)."""
-    runner = _Runner(engine, protocol, on_step)
-    _start(runner)
-    result, _ = runner.direction(_check_direction(direction), protocol.excess_strains()[:2])
-    return result
+    return _critical_strains(_Runner(engine, protocol, on_step), (direction,))[direction]
+
+
+def _critical_strains(runner: _Runner, directions: tuple[int, ...]) -> dict[int, CriticalStrain]:
+    excess = runner.p.excess_strains()[:2]
+    return _each_direction(runner, directions, lambda d: runner.direction(d, excess)[0])
 
 
 @dataclass(frozen=True)
@@ -303,7 +354,8 @@ class SampleRun:
 
     table       one row per relaxed state (columns: see :func:`run_sample`)
     critical    the :class:`CriticalStrain` of each direction, keyed +1 and -1
-    histograms  per direction, (edges, density) of f/<|f|> at the first sweep point (gamma_c+)
+    histograms  per direction, (edges, density) of f/<|f|> at the first sweep point (gamma_c+);
+                no entry for a direction whose sweep stopped before it
     seconds     total wall time
     """
 
@@ -328,13 +380,67 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
     """
     t0 = time.perf_counter()
     runner = _Runner(engine, protocol, on_step)
-    state0 = _start(runner)
     excess = protocol.excess_strains()
-    critical, histograms = {}, {}
-    for i, d in enumerate(directions):
-        d = _check_direction(d)
-        if i:
-            engine.restore_state(state0)
-        critical[d], forces = runner.direction(d, excess)
-        histograms[d] = force_histogram(forces)
+    results = _each_direction(runner, directions, lambda d: runner.direction(d, excess))
+    critical = {d: c for d, (c, _) in results.items()}
+    histograms = {d: force_histogram(forces) for d, (_, forces) in results.items()
+                  if forces is not None}
     return SampleRun(runner.table(), critical, histograms, time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class BendingRun:
+    """Everything :func:`run_bending_sample` measured.
+
+    table          one row per relaxed state of the bending engine (see :func:`run_bending_sample`)
+    critical       the central-force :class:`CriticalStrain` of each direction (keyed +1, -1):
+                   the gamma_c the sweeps are centred on
+    kappa          bending rigidity (energy x length)
+    l0             mean rest length (length)
+    kappa_reduced  kappa~ = kappa / (mu l0^2)
+    seconds        wall time: ``central`` (finding gamma_c), ``bending`` (the sweeps), ``total``
+    """
+
+    table: pd.DataFrame
+    critical: dict[int, CriticalStrain]
+    kappa: float
+    l0: float
+    kappa_reduced: float
+    seconds: dict[str, float]
+
+
+def run_bending_sample(central: ShearEngine, bending: ShearEngine,
+                       protocol: Protocol = Protocol(), *, directions: tuple[int, ...] = (1, -1),
+                       on_step: Callable[[dict], None] | None = None) -> BendingRun:
+    """Both sides of the central-force gamma_c of one network with bending rigidity.
+
+    ``central`` (kappa = 0) and ``bending`` (kappa > 0) hold the same network at gamma = 0.
+    First gamma_c of each direction s as in :func:`critical_strain` on ``central``;
+    then on ``bending``, each direction from the relaxed gamma = 0 state, quasi-static shear
+    through gamma_c - s Dgamma for the Dgamma of :meth:`Protocol.excess_strains` below
+    |gamma_c|, descending (phase ``below``), and on through gamma_c + s Dgamma, ascending
+    (phase ``above``). A step that does not converge raises ConvergenceError.
+
+    Table: the columns of :func:`run_sample`, with phase initial, below or above; gamma_c is
+    the central-force one, excess = s (gamma - gamma_c) < 0 below and > 0 above, and K
+    (mu/l0 units) is :func:`lmpfiber.shear.differential_modulus` per side and direction.
+    """
+    kappa, mu = float(bending.kappa), float(bending.mu)
+    if not kappa > 0:
+        raise ParameterError("kappa", f"the bending engine needs kappa > 0, got {kappa!r} "
+                                      "(central forces: run_sample)")
+    if float(central.kappa) != 0:
+        raise ParameterError("central", f"must be a central-force engine (kappa = 0), has "
+                                        f"kappa = {central.kappa!r}")
+    if bending.network != central.network:
+        raise ParameterError("bending", "must hold the same network as the central engine")
+    t0 = time.perf_counter()
+    critical = _critical_strains(_Runner(central, protocol, on_step), directions)
+    t1 = time.perf_counter()
+    runner = _Runner(bending, protocol, on_step)
+    excess = protocol.excess_strains()
+    _each_direction(runner, directions, lambda d: runner.sides(d, critical[d].gamma_c, excess))
+    t2 = time.perf_counter()
+    return BendingRun(runner.table(), critical, kappa, runner.length,
+                      reduced_kappa(kappa, mu, runner.length),
+                      {"central": t1 - t0, "bending": t2 - t1, "total": t2 - t0})

@@ -27,7 +27,7 @@ from . import __version__
 from .errors import DataFileError, ParameterError
 from .io.atomic import atomic_path, write_text_atomic
 from .network import Network
-from .protocol import PHASES, Protocol, SampleRun
+from .protocol import PHASES, BendingRun, CriticalStrain, Protocol, SampleRun
 
 #: Version of the record layout, stored in every record as ``format``.
 RECORD_FORMAT = 1
@@ -39,6 +39,11 @@ class Record:
 
     table: pd.DataFrame
     metadata: dict[str, Any]
+
+    @property
+    def kappa(self) -> float:
+        """Bending rigidity of the record's sweeps (energy x length); 0 for central forces."""
+        return float(self.metadata.get("bending", {}).get("kappa", 0.0))
 
 
 def _plain(value: Any) -> Any:
@@ -110,23 +115,54 @@ def record_exists(path: str | os.PathLike) -> bool:
     return True
 
 
+def _network_entry(network: Network, model: dict[str, Any]) -> dict[str, Any]:
+    """Generator arguments (``z``: the target, None if undiluted) and the measured network."""
+    return {**model, "n_nodes": network.n_nodes, "n_bonds": network.n_bonds,
+            "z_network": network.z, "z_crosslinks": network.z_crosslinks, "dim": network.dim,
+            "box": list(network.box.lengths)}
+
+
+def _versions() -> dict[str, str]:
+    return {"lmpfiber": __version__, "python": platform.python_version(),
+            "numpy": np.__version__, "pandas": pd.__version__}
+
+
+def _critical_entry(critical: dict[int, CriticalStrain]) -> dict[str, dict[str, Any]]:
+    return {f"{d:+d}": c.as_dict() for d, c in critical.items()}
+
+
 def sample_metadata(run: SampleRun, *, network: Network, model: dict[str, Any],
                     protocol: Protocol, engine: dict[str, Any]) -> dict[str, Any]:
     """Metadata of one sample: network (``model``: name and generator arguments incl. seed),
     protocol and engine settings (``engine``: name, minimizer, versions), per-direction gamma_c,
     bracket, K_c, cost and force histogram at gamma_c+, versions and wall time (s)."""
-    critical = {f"{d:+d}": c.as_dict() for d, c in run.critical.items()}
     hist = {f"{d:+d}": {"edges": e, "density": p} for d, (e, p) in run.histograms.items()}
     seconds = {phase: sum(c.seconds[phase] for c in run.critical.values()) for phase in PHASES}
     return {
-        "network": {**model, "n_nodes": network.n_nodes, "n_bonds": network.n_bonds,
-                    "z": network.z, "dim": network.dim, "box": list(network.box.lengths)},
+        "network": _network_entry(network, model),
         "protocol": asdict(protocol),
         "engine": engine,
-        "critical": critical,
+        "critical": _critical_entry(run.critical),
         "K_c_mean": float(np.mean([c.K_c for c in run.critical.values()])),
         "force_histogram_at_gamma_c": hist,
-        "versions": {"lmpfiber": __version__, "python": platform.python_version(),
-                     "numpy": np.__version__, "pandas": pd.__version__},
+        "versions": _versions(),
         "wall_time": {"total": run.seconds, **seconds},
+    }
+
+
+def bending_metadata(run: BendingRun, *, network: Network, model: dict[str, Any],
+                     protocol: Protocol, engine: dict[str, Any]) -> dict[str, Any]:
+    """Metadata of one bending sample (:func:`lmpfiber.protocol.run_bending_sample`): network,
+    protocol and engine as :func:`sample_metadata`; ``bending``: kappa (energy x length),
+    kappa_reduced = kappa / (mu l0^2) and l0 (mean rest length); ``critical``: the
+    central-force gamma_c, bracket and K_c per direction the sweeps are centred on; versions
+    and wall time (s: central, bending, total)."""
+    return {
+        "network": _network_entry(network, model),
+        "protocol": asdict(protocol),
+        "engine": engine,
+        "bending": {"kappa": run.kappa, "kappa_reduced": run.kappa_reduced, "l0": run.l0},
+        "critical": _critical_entry(run.critical),
+        "versions": _versions(),
+        "wall_time": run.seconds,
     }

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .conventions import VOIGT, shear_component
-from .network import Network
+from .network import Box, Network
 
 
 @dataclass(frozen=True)
@@ -55,9 +55,16 @@ class ShearEngine(Protocol):
     """What an engine offers: a network held at a strain, relaxed on request."""
 
     network: Network
+    #: bond stretching modulus (energy/length) and bending rigidity (energy x length)
+    mu: float
+    kappa: float
 
     @property
     def gamma(self) -> float: ...
+
+    @property
+    def box(self) -> Box:
+        """The periodic box at the current strain."""
 
     def relax(self) -> StepResult:
         """Minimize at the current strain."""

@@ -52,7 +52,7 @@ def test_newton_result_is_lammps_own_evaluation(network):
         sim.relax()
         step = sim.step_to(0.3)
         e, sigma, forces = sim.evaluate()
-        x, box = sim.positions(), sim.box()
+        x, box = sim.positions(), sim.box
     assert step.converged and step.fnorm <= 1e-12 and "newton" in step.stop
     assert np.linalg.norm(forces) <= 1e-12
     assert step.energy == pytest.approx(e, rel=1e-12)

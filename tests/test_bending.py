@@ -1,6 +1,9 @@
-"""Bending along fibers: the LAMMPS cosine series against the exact energy and the reference."""
+"""Bending along fibers: the LAMMPS cosine series against the exact energy and the reference,
+and the bending sample on both sides of the central-force gamma_c."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -8,10 +11,11 @@ import pytest
 from lmpfiber import Box, Network
 from lmpfiber.bending import (FIT_RANGE, bending_triplets, deflection_series, lammps_angle_coeffs,
                               series_energy)
-from lmpfiber.errors import ParameterError
+from lmpfiber.errors import ConvergenceError, ParameterError
 from lmpfiber.io import read_data, write_data
-from lmpfiber.lammps import LammpsShear
+from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.lammps.driver import LammpsState
+from lmpfiber.protocol import Protocol, critical_strain, run_bending_sample
 from lmpfiber.reference import ReferenceShear, bending_energy, bending_gradient, deflections
 from lmpfiber.shear import sweep
 
@@ -109,3 +113,51 @@ def test_kappa_needs_straight_fibers():
     nofib = Network([[0.0, 0.0], [1.0, 0.0]], Box((10.0, 10.0)), [[0, 1]], [1.0])
     with pytest.raises(ParameterError, match="^kappa: bending needs fibers"):
         LammpsShear(nofib, kappa=1e-3)
+
+
+#: Dgamma = 0.1, 0.0316, 0.01 on both sides of gamma_c (diluted8: gamma_c = 0.293 for +1).
+COARSE = Protocol(dgamma=0.05, bisections=10, excess_min=1e-2, excess_max=1e-1, per_decade=2)
+
+
+def bending_sample(network, kappa, bending_minimizer=Minimizer()):
+    with LammpsShear(network, minimizer=Minimizer(polish="newton")) as central, \
+            LammpsShear(network, minimizer=bending_minimizer, kappa=kappa) as bending:
+        return run_bending_sample(central, bending, COARSE, directions=(1,))
+
+
+def test_bending_sample_both_sides_of_the_central_gamma_c(diluted8):
+    """kappa~ = 1e-6, 1e-5: K/kappa the same below gamma_c, K -> central-force K_c above."""
+    with LammpsShear(diluted8, minimizer=Minimizer(polish="newton")) as central:
+        cf = critical_strain(central, COARSE)
+    runs = [bending_sample(diluted8, kappa) for kappa in (1e-6, 1e-5)]
+    excess = [-0.1, -10 ** -1.5, -0.01, 0.01, 10 ** -1.5, 0.1]
+    for run in runs:
+        assert run.critical[1] == dataclasses.replace(cf, seconds=run.critical[1].seconds)
+        assert run.l0 == 1.0 and run.kappa_reduced == run.kappa
+        t = run.table
+        assert list(t["phase"]) == ["initial"] + ["below"] * 3 + ["above"] * 3
+        assert t["converged"].all() and (t["gamma_c"][1:] == cf.gamma_c).all()
+        np.testing.assert_allclose(t["excess"][1:], excess, rtol=1e-9)
+    below = [r.table[r.table["phase"] == "below"] for r in runs]
+    above = [r.table[r.table["phase"] == "above"] for r in runs]
+    for run, rows in zip(runs, below):  # bending alone holds the stress: K ~ kappa
+        assert (rows["sigma_xy"] > 0).all() and (rows["K"] > 0).all()
+        assert rows["K"].max() < 0.05 * cf.K_c
+    # far below gamma_c (Dgamma = 0.1) K/kappa does not depend on kappa~ (measured: 0.8 %)
+    k_far = [rows["K"].iloc[0] / r.kappa for r, rows in zip(runs, below)]
+    assert k_far[0] == pytest.approx(k_far[1], rel=0.03)
+    # above gamma_c K tends to the central force K_c (same two points) as kappa~ -> 0
+    err = [abs(rows["K"].iloc[0] / cf.K_c - 1) for rows in above]
+    assert err[0] < 1e-3 and err[0] < err[1] < 0.01
+
+
+def test_bending_sample_refuses_unconverged_steps_and_bad_engines(diluted8, diluted12):
+    with pytest.raises(ConvergenceError, match=r"\(below\) not converged after 3 runs"):
+        bending_sample(diluted8, 1e-5, Minimizer(maxiter=10))
+    with pytest.raises(ParameterError, match="^kappa: the bending engine needs kappa > 0"):
+        run_bending_sample(ReferenceShear(diluted8), ReferenceShear(diluted8))
+    with pytest.raises(ParameterError, match="^central: must be a central-force engine"):
+        run_bending_sample(ReferenceShear(diluted8, kappa=1e-5),
+                           ReferenceShear(diluted8, kappa=1e-5))
+    with pytest.raises(ParameterError, match="^bending: must hold the same network"):
+        run_bending_sample(ReferenceShear(diluted8), ReferenceShear(diluted12, kappa=1e-5))

@@ -1,13 +1,16 @@
-"""Command line of the protocol: critical, sample (resumable), plot, and one-line errors."""
+"""Command line of the protocol: critical, sample (resumable, also with bending), plot, and
+one-line errors."""
 
 from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from lmpfiber.cli import main
-from lmpfiber.records import read_record
+from lmpfiber.records import read_record, write_record
+from lmpfiber.shear import differential_modulus
 
 FAST = ["--dgamma", "0.05", "--bisections", "10", "--excess-min", "1e-4"]
 SWEEP = ["--excess-max", "1e-1", "--per-decade", "1"]
@@ -68,6 +71,45 @@ def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_bending_sample_record_and_figure(tmp_path, capsys):
+    argv = ["sample", "triangular", "--W", "8", "--z", "3.3", "--seed", "5", *FAST, *SWEEP,
+            "-q", "-o", str(tmp_path)]
+    assert main(argv) == 0 and main(argv + ["--kappa", "1e-4"]) == 0
+    central = read_record(tmp_path / "triangular_W8_z3.3_seed5.json")
+    path = tmp_path / "triangular_W8_z3.3_seed5_kappa0.0001.json"
+    rec = read_record(path)
+    meta = rec.metadata
+    assert central.kappa == 0 and rec.kappa == 1e-4
+    assert meta["bending"] == {"kappa": 1e-4, "kappa_reduced": 1e-4, "l0": 1.0}
+    assert meta["network"] == central.metadata["network"]
+    for d in ("+1", "-1"):  # the gamma_c of the central-force sample, bit for bit
+        assert meta["critical"][d]["gamma_c"] == central.metadata["critical"][d]["gamma_c"]
+    assert meta["engine"]["minimizer"]["polish"] == "newton"
+    assert meta["engine"]["bending_minimizer"]["polish"] == "fire"
+    t = rec.table
+    assert t["converged"].all() and list(t["phase"]).count("initial") == 1
+    for d in (1, -1):
+        for phase, sign in (("below", -1), ("above", 1)):
+            rows = t[(t["direction"] == d) & (t["phase"] == phase)]
+            assert len(rows) == 4 and (np.sign(rows["excess"]) == sign).all()
+            assert (np.diff(rows["excess"]) > 0).all() and (d * rows["sigma_xy"] > 0).all()
+            np.testing.assert_array_equal(  # K from this side alone
+                rows["K"], differential_modulus(rows["gamma"], rows["sigma_xy"]))
+    capsys.readouterr()
+    assert main(argv + ["--kappa", "1e-4"]) == 0
+    assert "skipped" in capsys.readouterr().err
+    png = tmp_path / "a13a.png"
+    assert main(["plot", str(path), str(tmp_path / "triangular_W8_z3.3_seed5.json"),
+                 "-o", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    other = tmp_path / "other.json"
+    write_record(other, t, {**meta, "network": {**meta["network"], "seed": 6}})
+    capsys.readouterr()
+    assert exit_code(["plot", str(path), str(other), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "records: must all be of one network" in err
+
+
 @pytest.mark.parametrize("argv, name", [
     (["critical", "{data}", "--bisections", "0"], "bisections"),
     (["critical", "{data}", "--threshold", "-1e-9"], "--threshold"),
@@ -81,6 +123,12 @@ def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys):
     (["sample", "triangular", "--W", "8", "--seed", "1", "--density", "7", "-o", "{out}"],
      "--density"),
     (["plot", "{missing}.json", "-o", "{out}.png"], "missing.data.json"),
+    (["sample", "triangular", "--W", "8", "--z", "3.3", "--seed", "1", "--kappa", "-0.001",
+      "-o", "{out}"], "kappa: must be in [0, inf]"),
+    (["sample", "voronoi", "--W", "8", "--seed", "1", "--kappa", "1e-5", "-o", "{out}"],
+     "kappa: bending needs fibers"),
+    (["sample", "packing", "--W", "8", "--seed", "1", "--kappa", "1e-5", "-o", "{out}"],
+     "kappa: bending needs fibers"),
 ])
 def test_bad_input_is_one_line_error(argv, name, data, tmp_path, capsys):
     capsys.readouterr()

@@ -23,7 +23,7 @@ class Analytic:
     Records (from, to) of every step_to and the strain of every restore_state.
     """
 
-    mu = 1.0
+    mu, kappa = 1.0, 0.0
 
     def __init__(self, network: Network, gamma_c: float, K_c: float, unconverged=None):
         self.network, self.gc, self.kc = network, gamma_c, K_c
@@ -33,6 +33,10 @@ class Analytic:
     @property
     def gamma(self) -> float:
         return self._gamma
+
+    @property
+    def box(self):
+        return strained_box(self.network.box, self._gamma)
 
     def _result(self) -> StepResult:
         self._left -= 1
@@ -98,6 +102,21 @@ def test_unconverged_steps_are_retried_then_refused(small):
         critical_strain(Analytic(small, 0.05, 0.1, unconverged={3: 3}), Protocol(retries=2))
     with pytest.raises(ConvergenceError, match="after 1 runs"):
         critical_strain(Analytic(small, 0.05, 0.1, unconverged={1: 1}), Protocol(retries=0))
+
+
+def test_unconverged_sweep_step_ends_that_sweep_and_keeps_the_rest(small):
+    protocol = Protocol(retries=0, bisections=3, excess_min=1e-3)
+    # step_to 1-6 bracket (0.01 .. 0.06), 7-9 bisect, 10.. sweep the positive direction
+    run = run_sample(Analytic(small, 0.05, 0.1, unconverged={12: 1}), protocol)
+    pos, neg = run.critical[1], run.critical[-1]
+    assert pos.sweep_stop.startswith("minimization at gamma = 0.05") and "(sweep)" in pos.sweep_stop
+    assert neg.sweep_stop is None
+    sweep = run.table[run.table["phase"] == "sweep"]
+    assert (sweep["direction"] == 1).sum() == 2
+    assert (sweep["direction"] == -1).sum() == len(protocol.excess_strains())
+    assert pos.K_c == pytest.approx(0.1, rel=1e-9) and sorted(run.histograms) == [-1, 1]
+    first = run_sample(Analytic(small, 0.05, 0.1, unconverged={10: 1}), protocol)
+    assert np.isnan(first.critical[1].K_c) and sorted(first.histograms) == [-1]
 
 
 def test_rigid_at_zero_and_never_rigid_are_errors(small):
@@ -202,7 +221,7 @@ def test_strained_box_matches_the_lammps_box():
     with LammpsShear(net) as sim:
         for g in (0.3, 0.8, -0.9):
             sim.step_to(g)
-            assert strained_box(net.box, g).shear_tilt == pytest.approx(sim.box().shear_tilt,
+            assert strained_box(net.box, g).shear_tilt == pytest.approx(sim.box.shear_tilt,
                                                                         abs=1e-9)
 
 

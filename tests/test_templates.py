@@ -47,4 +47,4 @@ def test_shear_deck_matches_python_driver(diluted12, tmp_path):
 
 def test_templates_are_package_data():
     names = {p.name for p in Path(template_dir()).glob("*.lmp")}
-    assert {"shear.lmp", "setup.lmp", "step.lmp", "relax.lmp", "restore.lmp"} <= names
+    assert {"shear.lmp", "setup.lmp", "step.lmp", "deform.lmp", "relax.lmp", "restore.lmp"} <= names

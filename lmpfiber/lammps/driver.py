@@ -1,9 +1,9 @@
 """Quasi-static simple shear driven by the LAMMPS Python module.
 
 One LAMMPS instance per :class:`LammpsShear`, reused across strain steps. Every LAMMPS command
-comes from the decks in ``templates/`` (setup, step, relax, restore); Python only sets the
-decks' variables, so the standalone ``lmp -in templates/shear.lmp`` run and this driver run the
-same commands.
+comes from the decks in ``templates/`` (setup, deform, relax, evaluate, restore); Python only
+sets the decks' variables, so the standalone ``lmp -in templates/shear.lmp`` run and this
+driver run the same commands.
 """
 
 from __future__ import annotations
@@ -111,17 +111,17 @@ class LammpsShear:
             self._log_offset = f.tell()
         return parse_minimize_log(text)
 
-    def _minimize(self, deck_name: str) -> StepResult:
-        """Run a deck that ends in ``minimize`` (relax or step), polish if asked, read results."""
+    def _minimize(self) -> StepResult:
+        """Relax at the current box (deck ``relax``), polish if asked, read results."""
         m = self.minimizer
         if m.polish == "newton":
-            info = self._newton_minimize(deck_name)
+            info = self._newton_minimize()
         else:
-            self._run(deck_name)
+            self._run("relax")
             info = self._minimize_summary()
             if not self._converged(info) and m.polish and m.polish != m.style:
                 info = self._continue(info, m.polish)
-        longest = float(self.network.bond_lengths(self.positions(), self.box()).max())
+        longest = float(self.network.bond_lengths(self.positions(), self.box).max())
         if longest >= self.comm_cutoff:
             raise LammpsError(f"a bond stretched to {longest:.6g}, beyond comm_cutoff = "
                               f"{self.comm_cutoff:.6g}: LAMMPS may have lost it; raise comm_cutoff")
@@ -145,39 +145,54 @@ class LammpsShear:
         more["evaluations"] += info["evaluations"]
         return more
 
-    def _newton_minimize(self, deck_name: str) -> dict:
-        """Tolerance ladder: ``style`` to newton_ftol, then the reference Newton (at most
-        newton_maxiter iterations) towards ftol, LAMMPS re-evaluation; while LAMMPS still finds
-        the force 2-norm above ftol, ``style`` continues from the Newton result to a 10x tighter
-        rung and Newton tries again. The last rung is ftol itself (``style`` alone)."""
+    def _newton(self, counts: dict, stops: list[str]) -> dict:
+        """One attempt of the reference Newton (at most newton_maxiter iterations) from the
+        current LAMMPS positions towards ftol, then the LAMMPS re-evaluation; summary with
+        ``counts`` (iterations, evaluations so far) added."""
         from ..reference.engine import polish_bonds
         m = self.minimizer
-        rung, deck_now, info, stops = max(m.ftol, m.newton_ftol), deck_name, None, []
+        # the 2-norm target sits below ftol by the round-off gap between numpy and LAMMPS
+        x, iters, evals, stop = polish_bonds(self.network, self.positions(), self.box,
+                                             mu=self.mu, ftol=0.5 * m.ftol,
+                                             maxiter=m.newton_maxiter)
+        self._scatter(x)
+        self._run("evaluate")
+        stops.append(f"newton ({iters} it): {stop}")
+        return {"iterations": counts["iterations"] + iters,
+                "evaluations": counts["evaluations"] + evals + 1,
+                "fnorm": float(self._lmp.get_thermo("fnorm")),
+                "fmax": float(self._lmp.get_thermo("fmax"))}
+
+    def _newton_minimize(self) -> dict:
+        """Newton first, then a tolerance ladder. Newton starts from the current positions (the
+        affinely sheared state: next to a relaxed state Newton converges in a few iterations);
+        if LAMMPS still finds the force 2-norm above ftol, the positions go back to that start
+        and ``style`` runs to newton_ftol, Newton tries again, and while it fails ``style``
+        continues from the Newton result to a 10x tighter rung. The last rung is ftol itself
+        (``style`` alone)."""
+        m = self.minimizer
+        stops: list[str] = []
+        start = self.positions()
+        info = self._newton({"iterations": 0, "evaluations": 0}, stops)
+        if info["fnorm"] <= m.ftol:
+            info["stop"] = "; ".join(stops)
+            return info
+        self._scatter(start)
+        rung = max(m.ftol, m.newton_ftol)
         while True:
             self._set(ftol=rung)
             try:
-                self._run(deck_now)
+                self._run("relax")
             finally:
                 self._set(ftol=m.ftol)
             more = self._minimize_summary()
             stops.append(f"{m.style} to {rung:g}: {more['stop']}")
-            if info is not None:
-                more["iterations"] += info["iterations"]
-                more["evaluations"] += info["evaluations"]
-            info, deck_now = more, "relax"
+            more["iterations"] += info["iterations"]
+            more["evaluations"] += info["evaluations"]
+            info = more
             if info["fnorm"] <= m.ftol or rung <= m.ftol:
                 break
-            # the 2-norm target sits below ftol by the round-off gap between numpy and LAMMPS
-            x, iters, evals, stop = polish_bonds(self.network, self.positions(), self.box(),
-                                                 mu=self.mu, ftol=0.5 * m.ftol,
-                                                 maxiter=m.newton_maxiter)
-            self._scatter(x)
-            self._run("evaluate")
-            stops.append(f"newton ({iters} it): {stop}")
-            info = {"iterations": info["iterations"] + iters,
-                    "evaluations": info["evaluations"] + evals + 1,
-                    "fnorm": float(self._lmp.get_thermo("fnorm")),
-                    "fmax": float(self._lmp.get_thermo("fmax"))}
+            info = self._newton(info, stops)
             if info["fnorm"] <= m.ftol:
                 break
             rung = max(m.ftol, 0.1 * rung)
@@ -200,12 +215,13 @@ class LammpsShear:
         return self._gamma
 
     def relax(self) -> StepResult:
-        return self._minimize("relax")
+        return self._minimize()
 
     def step_to(self, gamma: float) -> StepResult:
         self._set(gamma=float(gamma))
+        self._run("deform")
         self._gamma = float(gamma)
-        return self._minimize("step")
+        return self._minimize()
 
     def evaluate(self) -> tuple[float, np.ndarray, np.ndarray]:
         """Energy, stress (Voigt, sigma = -p) and forces (N, dim) of the current configuration,
@@ -222,6 +238,7 @@ class LammpsShear:
         x = np.ctypeslib.as_array(self._lmp.gather_atoms("x", 1, 3)).reshape(-1, 3)
         return x[:, : self.network.dim].copy()
 
+    @property
     def box(self) -> Box:
         """The periodic box LAMMPS holds now (tilt wrapped into [-Lx/2, Lx/2] by flips)."""
         lo, hi, xy, yz, xz, *_ = self._lmp.extract_box()
@@ -231,11 +248,11 @@ class LammpsShear:
 
     def lammps_tilt(self) -> float:
         """The shear tilt LAMMPS holds now (xy in 2D, xz in 3D)."""
-        return self.box().shear_tilt
+        return self.box.shear_tilt
 
     def strain_of_box(self) -> float:
         """Strain from the LAMMPS tilt, modulo one box period (a consistency check)."""
-        box = self.box()
+        box = self.box
         return strain_from_tilt(box.shear_tilt, self._tilt0, box.gradient_length)
 
     def save_state(self) -> LammpsState:

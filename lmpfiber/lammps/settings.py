@@ -26,13 +26,14 @@ class Minimizer:
              the stiffest bond (FIRE grows it up to 10 dt)
     polish   when a cg/sd run stops before ftol (e.g. "linesearch alpha is zero"), continue
              with this style (``fire``) from where it stopped; None disables.
-             ``"newton"``: run ``style`` only to ``newton_ftol``, then the exact trust-region
-             Newton of :func:`lmpfiber.reference.polish_bonds` (sparse bond Hessian) on the
-             gathered positions towards ftol; LAMMPS then re-evaluates the polished state
-             and its own force 2-norm decides convergence. If it is still above ftol,
-             ``style`` continues from there to a 10x smaller tolerance and Newton tries
-             again (a ladder ending with ``style`` at ftol). Central forces only (the engine
-             refuses kappa > 0).
+             ``"newton"``: the exact trust-region Newton of
+             :func:`lmpfiber.reference.polish_bonds` (sparse bond Hessian) on the gathered
+             positions towards ftol, first straight from the sheared state; LAMMPS
+             re-evaluates the result and its own force 2-norm decides convergence. If it is
+             above ftol, the sheared state is restored, ``style`` runs to ``newton_ftol``
+             and Newton tries again; while it fails, ``style`` continues from there to a 10x
+             smaller tolerance (a ladder ending with ``style`` at ftol). Central forces only
+             (the engine refuses kappa > 0).
     newton_ftol     force 2-norm (force units) of the first rung, where ``style`` first hands
                     over to Newton
     newton_maxiter  iteration cap of each Newton attempt
