@@ -62,25 +62,6 @@ def test_newton_result_is_lammps_own_evaluation(network):
     np.testing.assert_allclose(step.stress, sigma, rtol=1e-12, atol=1e-15)
 
 
-def test_small_steps_newton_first_large_steps_ladder(network):
-    """A step of at most newton_first from a relaxed rigid state is relaxed by Newton alone;
-    a larger one, or newton_first = 0, goes through the FIRE ladder; the states agree."""
-    states = {}
-    for first in (1e-3, 0.0):
-        with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_first=first)) as sim:
-            sim.relax()
-            big = sim.step_to(0.3)
-            small = sim.step_to(0.3 + 1e-4)
-            states[first] = (big, small)
-    (big, small), (big0, small0) = states[1e-3], states[0.0]
-    assert big.stop.startswith("fire to") and big0.stop.startswith("fire to")
-    assert small.stop.startswith("newton") and "fire" not in small.stop and small.converged
-    assert small0.stop.startswith("fire to")
-    assert small.sigma("xy") > 1e-4
-    assert small.sigma("xy") == pytest.approx(small0.sigma("xy"), rel=1e-9)
-    assert small.energy == pytest.approx(small0.energy, rel=1e-9)
-
-
 def test_newton_refuses_bending(network):
     with pytest.raises(ParameterError, match="polish"):
         LammpsShear(network, minimizer=Minimizer(polish="newton"), kappa=0.1)
@@ -89,8 +70,7 @@ def test_newton_refuses_bending(network):
 @pytest.mark.parametrize("kwargs, name", [({"polish": "lm"}, "polish"),
                                           ({"newton_ftol": 0.0}, "newton_ftol"),
                                           ({"newton_maxiter": 0}, "newton_maxiter"),
-                                          ({"newton_maxiter": 2.5}, "newton_maxiter"),
-                                          ({"newton_first": -1e-3}, "newton_first")])
+                                          ({"newton_maxiter": 2.5}, "newton_maxiter")])
 def test_bad_newton_settings(kwargs, name):
     with pytest.raises(ParameterError, match=name):
         Minimizer(**kwargs)

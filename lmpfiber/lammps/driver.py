@@ -111,12 +111,11 @@ class LammpsShear:
             self._log_offset = f.tell()
         return parse_minimize_log(text)
 
-    def _minimize(self, dgamma: float = 0.0) -> StepResult:
-        """Relax at the current box (deck ``relax``), polish if asked, read results;
-        ``dgamma`` is the strain step just applied."""
+    def _minimize(self) -> StepResult:
+        """Relax at the current box (deck ``relax``), polish if asked, read results."""
         m = self.minimizer
         if m.polish == "newton":
-            info = self._newton_minimize(0 < m.newton_first and abs(dgamma) <= m.newton_first)
+            info = self._newton_minimize()
         else:
             self._run("relax")
             info = self._minimize_summary()
@@ -164,22 +163,14 @@ class LammpsShear:
                 "fnorm": float(self._lmp.get_thermo("fnorm")),
                 "fmax": float(self._lmp.get_thermo("fmax"))}
 
-    def _newton_minimize(self, newton_first: bool) -> dict:
-        """Tolerance ladder, optionally Newton first. With ``newton_first`` Newton starts from
-        the current positions (the affinely sheared state); if LAMMPS still finds the force
-        2-norm above ftol, the positions go back to that start. Then ``style`` runs to
-        newton_ftol, Newton tries again, and while it fails ``style`` continues from the
-        Newton result to a 10x tighter rung. The last rung is ftol itself (``style`` alone)."""
+    def _newton_minimize(self) -> dict:
+        """Tolerance ladder: ``style`` to newton_ftol, then Newton (:meth:`_newton`); while
+        LAMMPS still finds the force 2-norm above ftol, ``style`` continues from the Newton
+        result to a 10x tighter rung and Newton tries again. The last rung is ftol itself
+        (``style`` alone)."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
-        if newton_first:
-            start = self.positions()
-            info = self._newton(info, stops)
-            if info["fnorm"] <= m.ftol:
-                info["stop"] = "; ".join(stops)
-                return info
-            self._scatter(start)
         rung = max(m.ftol, m.newton_ftol)
         while True:
             self._set(ftol=rung)
@@ -222,8 +213,8 @@ class LammpsShear:
     def step_to(self, gamma: float) -> StepResult:
         self._set(gamma=float(gamma))
         self._run("deform")
-        dgamma, self._gamma = float(gamma) - self._gamma, float(gamma)
-        return self._minimize(dgamma)
+        self._gamma = float(gamma)
+        return self._minimize()
 
     def evaluate(self) -> tuple[float, np.ndarray, np.ndarray]:
         """Energy, stress (Voigt, sigma = -p) and forces (N, dim) of the current configuration,

@@ -26,22 +26,16 @@ class Minimizer:
              the stiffest bond (FIRE grows it up to 10 dt)
     polish   when a cg/sd run stops before ftol (e.g. "linesearch alpha is zero"), continue
              with this style (``fire``) from where it stopped; None disables.
-             ``"newton"``: the exact trust-region Newton of
-             :func:`lmpfiber.reference.polish_bonds` (sparse bond Hessian) on the gathered
-             positions towards ftol; LAMMPS re-evaluates the result and its own force
-             2-norm decides convergence. For a strain step of at most ``newton_first``
-             Newton starts straight from the sheared state; if that fails (or for larger
-             steps), ``style`` runs from the sheared state to ``newton_ftol`` and Newton
-             tries again; while it fails, ``style`` continues from there to a 10x smaller
-             tolerance (a ladder ending with ``style`` at ftol). Central forces only (the
-             engine refuses kappa > 0).
+             ``"newton"``: run ``style`` only to ``newton_ftol``, then the exact trust-region
+             Newton of :func:`lmpfiber.reference.polish_bonds` (sparse bond Hessian) on the
+             gathered positions towards ftol; LAMMPS then re-evaluates the polished state
+             and its own force 2-norm decides convergence. If it is still above ftol,
+             ``style`` continues from there to a 10x smaller tolerance and Newton tries
+             again (a ladder ending with ``style`` at ftol). Central forces only (the engine
+             refuses kappa > 0).
     newton_ftol     force 2-norm (force units) of the first rung, where ``style`` first hands
                     over to Newton
     newton_maxiter  iteration cap of each Newton attempt
-    newton_first    largest strain step |dgamma| (>= 0; 0: never) relaxed by Newton straight
-                    from the sheared state: small steps from a relaxed state (sweeps, late
-                    bisection steps) converge in a few Newton iterations, while FIRE needs
-                    1e4-1e5 iterations there near gamma_c; large floppy steps do not
     """
 
     style: str = "fire"
@@ -54,7 +48,6 @@ class Minimizer:
     polish: str | None = "fire"
     newton_ftol: float = 1e-7
     newton_maxiter: int = 20
-    newton_first: float = 1e-3
 
     def __post_init__(self):
         if self.style not in MIN_STYLES:
@@ -73,7 +66,6 @@ class Minimizer:
         if isinstance(n, bool) or int(n) != n:
             raise ParameterError("newton_maxiter", f"must be an integer, got {n!r}")
         check_range("newton_maxiter", self.newton_maxiter, 1, None)
-        check_range("newton_first", self.newton_first, 0.0, None)
         if self.dt is not None:
             check_range("dt", self.dt, 0.0, None, lo_open=True)
 
