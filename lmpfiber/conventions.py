@@ -17,7 +17,12 @@ the lattice spacing ``l0`` as the natural scales; the paper sets mu = 1 and l0 =
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from .network import Network
 
 #: Default bond stretching modulus mu (energy per length).
 MU = 1.0
@@ -69,3 +74,12 @@ def crosslink_connectivity(n_bonds: int, n_bonded_nodes: int, n_degree2: int) ->
     joining just two bonds is no crosslink; its two bonds count as one), i.e.
     2 (Nb - N2) / (N - N2). The Mikado convention (paper: z ~ 3.4 at rho = 7)."""
     return connectivity(n_bonds - n_degree2, n_bonded_nodes - n_degree2)
+
+
+def force_floor(network: Network, mu: float = MU) -> float:
+    """Round-off floor of a force component (force units): the stiffest spring mu / l0_min
+    times the rounding eps L of a coordinate in a box of side L. A force 2-norm tolerance
+    near or below it cannot be met; measured (benchmarks/results/short_bonds.md): FIRE
+    stalls at ~0.4 of it (Mikado W = 30, l0_min = 4.5e-4: 5.7e-12 against 1.5e-11)."""
+    l0_min = float(network.rest_lengths.min(initial=np.inf))
+    return mu / l0_min * float(np.finfo(float).eps) * max(network.box.lengths)

@@ -48,7 +48,7 @@ import numpy as np
 import pandas as pd
 
 from .bending import reduced_kappa
-from .conventions import shear_component
+from .conventions import force_floor, shear_component
 from .errors import ConvergenceError, ParameterError, check_range
 from .observables import (PSI_REL_TOL, bond_tensions, differential_nonaffinity,
                           force_histogram, force_moments, nonaffine_displacements,
@@ -185,7 +185,9 @@ class _Runner:
             raise ConvergenceError(
                 f"minimization at gamma = {step.gamma:.17g} ({phase}) not converged after "
                 f"{runs} runs: stop '{step.stop}', fnorm {step.fnorm:.3g}, fmax {step.fmax:.3g}, "
-                f"{step.iterations} iterations; raise the engine's iteration cap")
+                f"{step.iterations} iterations; raise the engine's iteration cap, or, if fnorm "
+                f"is near the force round-off floor ~{force_floor(self.network, self.mu):.1g} of "
+                f"this network, its force tolerance (or lengthen its shortest bonds)")
         sigma = step.sigma(self.component)
         rigid = abs(sigma) >= self.p.threshold
         pos = self.engine.positions()

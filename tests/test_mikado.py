@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lmpfiber.bending import bending_triplets
+from lmpfiber.conventions import force_floor
 from lmpfiber.errors import ParameterError
 from lmpfiber.generators import MODELS, dilute, generate, merge_collinear, mikado
 from lmpfiber.generators.mikado import _crossings
@@ -180,6 +181,16 @@ def test_min_segment_merges_short_bonds():
     diluted = mikado(W=30, seed=2, min_segment=0.05, z=3.0)
     assert abs(diluted.z_crosslinks - 3.0) <= 2 / (diluted.degree() >= 3).sum()
     assert diluted.rest_lengths.min() >= 0.05
+
+
+def test_force_floor_of_short_bonds():
+    """mu / l0_min * eps * L: above the default ftol 1e-12 for W = 30 (l0_min 4.5e-4, where
+    FIRE stalls, benchmarks/results/short_bonds.md), well below it with min_segment = 0.05."""
+    short = mikado(W=30, seed=0, z=3.3)
+    assert force_floor(short) == pytest.approx(
+        np.finfo(float).eps * 30 / short.rest_lengths.min(), rel=1e-12)
+    merged = mikado(W=30, seed=0, z=3.3, min_segment=0.05)
+    assert force_floor(short) > 1e-11 > 1e-12 > 2 * force_floor(merged)
 
 
 @pytest.mark.parametrize("kwargs, name", [

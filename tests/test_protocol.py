@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lmpfiber.conventions import force_floor
 from lmpfiber.errors import ConvergenceError, ParameterError
 from lmpfiber.generators import triangular
 from lmpfiber.lammps import LammpsShear
@@ -100,8 +101,9 @@ def test_unconverged_steps_are_retried_then_refused(small):
     message = r"^minimization at gamma = 0\.0[23]\d* \(bracketing\) not converged after 3 runs"
     with pytest.raises(ConvergenceError, match=message):
         critical_strain(Analytic(small, 0.05, 0.1, unconverged={3: 3}), Protocol(retries=2))
-    with pytest.raises(ConvergenceError, match="after 1 runs"):
+    with pytest.raises(ConvergenceError, match="after 1 runs") as err:
         critical_strain(Analytic(small, 0.05, 0.1, unconverged={1: 1}), Protocol(retries=0))
+    assert f"round-off floor ~{force_floor(small, 1.0):.1g} of this network" in str(err.value)
 
 
 def test_unconverged_sweep_step_ends_that_sweep_and_keeps_the_rest(small):
