@@ -76,10 +76,17 @@ def crosslink_connectivity(n_bonds: int, n_bonded_nodes: int, n_degree2: int) ->
     return connectivity(n_bonds - n_degree2, n_bonded_nodes - n_degree2)
 
 
+#: Calibration of :func:`force_floor` (measured floor / estimate: 0.2-0.5 on triangular W = 20
+#: and 200 and Mikado W = 30, benchmarks/results/short_bonds.md).
+FORCE_FLOOR_FACTOR = 0.3
+
+
 def force_floor(network: Network, mu: float = MU) -> float:
-    """Round-off floor of a force component (force units): the stiffest spring mu / l0_min
-    times the rounding eps L of a coordinate in a box of side L. A force 2-norm tolerance
-    near or below it cannot be met; measured (benchmarks/results/short_bonds.md): FIRE
-    stalls at ~0.4 of it (Mikado W = 30, l0_min = 4.5e-4: 5.7e-12 against 1.5e-11)."""
-    l0_min = float(network.rest_lengths.min(initial=np.inf))
-    return mu / l0_min * float(np.finfo(float).eps) * max(network.box.lengths)
+    """Estimated round-off floor of the force 2-norm (force units), the ``ftol`` of LAMMPS
+    ``minimize``: 0.3 eps L sqrt(sum_b (mu / l0_b)^2), each spring's stiffness times the
+    rounding eps L of a coordinate in a box of side L. A tolerance below it cannot be met:
+    FIRE stalls there (triangular W = 200 at rest: 3.3e-12 against 3.2e-12 estimated; Mikado
+    W = 30, l0_min = 4.5e-4: stalls at 5.7e-12 against 5.6e-12)."""
+    stiffness = mu / np.asarray(network.rest_lengths, dtype=float)
+    scale = float(np.finfo(float).eps) * max(network.box.lengths)
+    return FORCE_FLOOR_FACTOR * scale * float(np.sqrt(np.sum(stiffness ** 2)))

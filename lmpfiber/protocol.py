@@ -186,8 +186,8 @@ class _Runner:
                 f"minimization at gamma = {step.gamma:.17g} ({phase}) not converged after "
                 f"{runs} runs: stop '{step.stop}', fnorm {step.fnorm:.3g}, fmax {step.fmax:.3g}, "
                 f"{step.iterations} iterations; raise the engine's iteration cap, or, if fnorm "
-                f"is near the force round-off floor ~{force_floor(self.network, self.mu):.1g} of "
-                f"this network, its force tolerance (or lengthen its shortest bonds)")
+                f"is near the force 2-norm round-off floor ~{force_floor(self.network, self.mu):.1g}"
+                f" of this network, its force tolerance (or lengthen its shortest bonds)")
         sigma = step.sigma(self.component)
         rigid = abs(sigma) >= self.p.threshold
         pos = self.engine.positions()

@@ -4,6 +4,7 @@ short-segment merging."""
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -184,13 +185,18 @@ def test_min_segment_merges_short_bonds():
 
 
 def test_force_floor_of_short_bonds():
-    """mu / l0_min * eps * L: above the default ftol 1e-12 for W = 30 (l0_min 4.5e-4, where
-    FIRE stalls, benchmarks/results/short_bonds.md), well below it with min_segment = 0.05."""
+    """0.3 eps L sqrt(sum (mu/l0)^2): above the default ftol 1e-12 for W = 30 (l0_min 4.5e-4,
+    where FIRE stalls, benchmarks/results/short_bonds.md), below it with min_segment = 0.05."""
     short = mikado(W=30, seed=0, z=3.3)
     assert force_floor(short) == pytest.approx(
-        np.finfo(float).eps * 30 / short.rest_lengths.min(), rel=1e-12)
+        0.3 * np.finfo(float).eps * 30 * np.sqrt(np.sum(short.rest_lengths ** -2.0)), rel=1e-12)
     merged = mikado(W=30, seed=0, z=3.3, min_segment=0.05)
-    assert force_floor(short) > 1e-11 > 1e-12 > 2 * force_floor(merged)
+    assert force_floor(short) > 5e-12 > 1e-12 > 3 * force_floor(merged)
+    with pytest.warns(RuntimeWarning, match=r"^ftol = 1e-12 is below the force round-off floor"):
+        LammpsShear(short).close()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        LammpsShear(merged).close()
 
 
 @pytest.mark.parametrize("kwargs, name", [

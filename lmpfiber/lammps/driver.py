@@ -11,12 +11,13 @@ from __future__ import annotations
 import re
 import shutil
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..conventions import MU, stress_from_pressure, strain_from_tilt
+from ..conventions import MU, force_floor, stress_from_pressure, strain_from_tilt
 from ..errors import LammpsError, ParameterError, check_range
 from ..io import write_data
 from ..network import Box, Network
@@ -84,6 +85,12 @@ class LammpsShear:
         data = self._tmp / "network.data"
         write_data(network, data, mu=mu, kappa=kappa)
         l0 = network.rest_lengths
+        floor = force_floor(network, mu)
+        if minimizer.ftol < floor:
+            warnings.warn(f"ftol = {minimizer.ftol:g} is below the force round-off floor "
+                          f"~{floor:.1g} of this network (conventions.force_floor): minimizations "
+                          "will stall at their iteration cap; raise ftol or lengthen the "
+                          "shortest bonds (mikado: min_segment)", RuntimeWarning, stacklevel=2)
         self.comm_cutoff = check_range(
             "comm_cutoff", 2.5 * float(l0.max()) if comm_cutoff is None else float(comm_cutoff),
             float(l0.max()), lo_open=True)
