@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 import pytest
 
-from lmpfiber.errors import ParameterError
+from lmpfiber.errors import ConvergenceError, ParameterError
 from lmpfiber.generators import MODELS, generate, packing, triangular
-from lmpfiber.generators.packing import (RATIO, contacts, jam, linear_moduli, remove_rattlers,
+from lmpfiber.generators.packing import (E_JAMMED, F_REL, PHI_TOL, RATIO, _next_phi, _Packer,
+                                         _State, contacts, jam, linear_moduli, remove_rattlers,
                                          small_diameter)
+
+packing_module = importlib.import_module("lmpfiber.generators.packing")
 from lmpfiber.lammps import LammpsShear
 from lmpfiber.reference import ReferenceShear
 from lmpfiber.shear import strain_grid, sweep
@@ -73,6 +78,51 @@ def test_jammed_network(request, which, dim, zrange, phirange):
     assert net.n_bonds >= dim * (net.n_nodes - 1) + 1
 
 
+def _path_state(phi, phi_j=0.65, slope=0.7):
+    """A jammed state of a deflation path with sqrt(E/N) = slope (phi - phi_j) (no network)."""
+    return _State(phi, (slope * max(phi - phi_j, 0.0)) ** 2, 0.0, True, 0, np.zeros((1, 3)), None)
+
+
+def test_next_phi_extrapolates_to_the_jamming_point():
+    lo = _path_state(0.60)
+    # no slope yet: bisection
+    assert _next_phi(lo, [_path_state(0.70)]) == pytest.approx(0.65)
+    # sqrt(E/N) linear in phi: estimate 0.65, aim a tenth of the way up to the jammed end
+    assert _next_phi(lo, [_path_state(0.70), _path_state(0.66)]) == pytest.approx(0.651)
+    # close to the estimate: at least PHI_TOL / 4 above it ...
+    path = [_path_state(0.6501), _path_state(0.65002)]
+    assert _next_phi(lo, path) == pytest.approx(0.65 + 0.25 * PHI_TOL)
+    # ... and once that is within PHI_TOL / 2 of the jammed end, certify 0.9 PHI_TOL below it
+    path = [_path_state(0.65004), _path_state(0.650004)]
+    assert _next_phi(lo, path) == pytest.approx(0.650004 - 0.9 * PHI_TOL)
+    # an estimate below the unjammed end is not used
+    assert _next_phi(_path_state(0.6515), [_path_state(0.70), _path_state(0.66)]) == \
+        pytest.approx(0.5 * (0.6515 + 0.66))
+
+
+def test_minimization_stops_once_classified():
+    packer = _Packer(6, 3, np.random.default_rng(0))
+    try:
+        loose = packer.minimize(0.50)  # dilute: stops once E/N < E_JAMMED
+        assert 0 < loose.iterations and loose.energy <= E_JAMMED and loose.resolved
+        assert not loose.jammed
+        dense = packer.minimize(0.70)  # jammed: stops at F_REL of the contact forces
+        contact_norm = 2 * np.sqrt(dense.energy * 216)
+        assert dense.relaxed and packer.ftol < dense.fnorm <= F_REL * contact_norm
+        assert dense.jammed
+        tight = packer.minimize(0.70, dense, f_rel=0.0)  # from dense's positions, to the floor
+        assert tight.relaxed and tight.fnorm <= packer.ftol and tight.jammed
+        assert tight.energy == pytest.approx(dense.energy, rel=1e-6)
+    finally:
+        packer.close()
+
+
+def test_unclassified_minimization_raises(monkeypatch):
+    monkeypatch.setattr(packing_module, "_MAXITER", 5)
+    with pytest.raises(ConvergenceError, match="not relaxed"):
+        jam(W=6, seed=0, dim=3)
+
+
 def test_packing_dilution_and_reproducibility():
     a = packing(W=8, seed=3, z=3.3)
     b = packing(W=8, seed=3, z=3.3)
@@ -112,5 +162,8 @@ def test_3d_diluted_lammps_matches_reference():
         lmp = sweep(sim, grid)
     ref = sweep(ReferenceShear(net), grid)
     assert lmp["converged"].all() and ref["converged"].all()
-    assert (ref["sigma_xz"][1:] > 1e-4).all()
-    np.testing.assert_allclose(lmp["sigma_xz"][1:], ref["sigma_xz"][1:], rtol=1e-6)
+    rigid = ref["sigma_xz"] > 1e-4
+    assert rigid.iloc[-1]  # stiffened by gamma = 0.4 (seed 0 is floppy at 0.2)
+    np.testing.assert_allclose(lmp["sigma_xz"][rigid], ref["sigma_xz"][rigid], rtol=1e-6)
+    for sigma in (lmp["sigma_xz"][~rigid], ref["sigma_xz"][~rigid]):  # floppy in both
+        np.testing.assert_allclose(sigma, 0.0, atol=1e-9)
