@@ -80,10 +80,9 @@ class _Graph:
         bonds = network.bonds
         deg = network.degree()
         bond_of_end = np.argsort(bonds.ravel(), kind="stable") // 2
-        starts = np.concatenate([[0], np.cumsum(deg)])
-        self.adj = [bond_of_end[starts[v]:starts[v + 1]].tolist() for v in range(network.n_nodes)]
-        self.deg = deg.tolist()
+        self.adj = [a.tolist() for a in np.split(bond_of_end, np.cumsum(deg)[:-1])]
         self.ends = bonds.tolist()
+        self.deg = deg.tolist()
         self.alive = [True] * len(bonds)
         self.n_bonds = len(bonds)
         self.n_nodes = int((deg > 0).sum())
