@@ -156,12 +156,16 @@ def _add_protocol(p: argparse.ArgumentParser) -> None:
     p.add_argument("--per-decade", type=int, default=d.per_decade,
                    help=f"sweep points per decade (default {d.per_decade}); K_c comes from "
                         "the first two")
+    p.add_argument("--settle", type=_positive_float("--settle"), default=d.settle,
+                   help="declare a bracketing/bisection trial rigid once its stress has "
+                        "settled (factor in (0, 1), e.g. 0.25; default off: every trial "
+                        "converges; see lmpfiber.protocol)")
 
 
 def _protocol(args):
     from .protocol import Protocol
     names = ("dgamma", "threshold", "bisections", "gamma_max", "retries", "excess_min",
-             "excess_max", "per_decade")
+             "excess_max", "per_decade", "settle")
     return Protocol(**{n: getattr(args, n) for n in names})
 
 

@@ -10,6 +10,20 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   raised, so residue of an unfinished minimization is never taken for rigidity or floppiness.
   The threshold biases gamma_c by about threshold / K_c towards the rigid side (1e-7 for
   the defaults and K_c ~ 0.01).
+* **Settled rigidity** (``settle``, bracketing and bisection trials only). Near gamma_c a rigid
+  state takes ~1e6 FIRE iterations to converge, nearly all of them spent after its stress has
+  settled (soft, prestress-stabilized modes creeping; W = 50: sigma_xy within 2e-3 of its
+  converged value at force 2-norm 1e-8 after 10 % of the iterations). A trial is therefore
+  relaxed along a ladder of tolerances 10^k x the engine's (k = ``settle_rungs`` .. 1) and
+  declared rigid as soon as, at a converged rung with force norm f, sigma_s has the sign of
+  the shear, s sigma_s >= threshold + ``settle_margin`` f / l^(dim-1) (l the mean rest length;
+  minimizer residue of floppy states measured at <= 0.35 f / l^(dim-1)), and the last decade
+  of force changed sigma_s by at most ``settle`` (|sigma_s| - threshold): if the later changes
+  shrink at least geometrically (ratio <= 1/2 per decade; measured ~1e-2), sigma_s stays above
+  the threshold. A floppy state's residual stress falls ~10x per decade and never passes the
+  test, so floppy states are always converged to the full tolerance; the table marks settled
+  rows (``settled``, their ``converged`` refers to the rung). ``settle=None`` converges every
+  trial. The states of the sweep are always converged.
 * **Bracketing.** From the relaxed gamma = 0 state, step-wise shear by ``dgamma`` (sign =
   direction) until the first rigid state gamma_R; the step before is gamma_F.
 * **Bisection.** ``bisections`` times: restore the last floppy configuration (positions and
@@ -76,6 +90,10 @@ class Protocol:
     retries     extra ``relax()`` calls for a step that did not converge (>= 0)
     excess_min, excess_max, per_decade  sweep grid Dgamma = gamma - gamma_c (log-spaced)
     psi_tol     relative tolerance of the participation ratio psi
+    settle      settled-rigidity factor in (0, 1) (module docstring), None: off
+    settle_rungs  first rung of the settled-rigidity ladder, 10^settle_rungs x the engine's
+                force tolerance (>= 1)
+    settle_margin  residue margin of the settled-rigidity test (>= 0, module docstring)
     """
 
     dgamma: float = 0.01
@@ -87,6 +105,9 @@ class Protocol:
     excess_max: float = 1.0
     per_decade: int = 8
     psi_tol: float = PSI_REL_TOL
+    settle: float | None = None
+    settle_rungs: int = 5
+    settle_margin: float = 1000.0
 
     def __post_init__(self):
         check_range("dgamma", float(self.dgamma), 0.0, lo_open=True)
@@ -103,6 +124,10 @@ class Protocol:
                                  f"the sweep starts above gamma_c; got {self.excess_min:g}")
         _integer("per_decade", self.per_decade, 1)
         check_range("psi_tol", float(self.psi_tol), 0.0)
+        if self.settle is not None:
+            check_range("settle", float(self.settle), 0.0, 1.0, lo_open=True, hi_open=True)
+        _integer("settle_rungs", self.settle_rungs, 1)
+        check_range("settle_margin", float(self.settle_margin), 0.0)
 
     def excess_strains(self) -> np.ndarray:
         """Sweep grid Dgamma: log-spaced from excess_min to excess_max (both included), about
@@ -169,18 +194,22 @@ class _Runner:
         self.rows: list[dict] = []
         self.forces: np.ndarray | None = None  # bond tensions of the last relaxed state
 
-    def relaxed(self, gamma: float | None, phase: str, direction: int) -> tuple[StepResult, bool]:
-        """Shear to ``gamma`` (None: stay) and relax; retry; record a row; return (step, rigid)."""
+    def relaxed(self, gamma: float | None, phase: str, direction: int, *,
+                settle: bool = False) -> tuple[StepResult, bool]:
+        """Shear to ``gamma`` (None: stay) and relax; retry; record a row; return (step, rigid).
+        ``settle``: a trial, which may be declared rigid once its stress has settled."""
         start, start_gamma = self.engine.positions(), self.engine.gamma
-        step = self.engine.relax() if gamma is None else self.engine.step_to(gamma)
+        step, settled = None, False
+        if settle and self.p.settle is not None:
+            step, settled = self._settle(gamma, direction)
+            gamma = None
         runs = 1
-        while not step.converged and runs <= self.p.retries:
-            more = self.engine.relax()
-            step = dataclasses.replace(
-                more, iterations=step.iterations + more.iterations,
-                evaluations=step.evaluations + more.evaluations,
-                stop=f"{step.stop}; relax again: {more.stop}")
-            runs += 1
+        if not settled:
+            more = self.engine.relax() if gamma is None else self.engine.step_to(gamma)
+            step = more if step is None else _combined(step, more)
+            while not step.converged and runs <= self.p.retries:
+                step = _combined(step, self.engine.relax(), "relax again")
+                runs += 1
         if not step.converged:
             raise ConvergenceError(
                 f"minimization at gamma = {step.gamma:.17g} ({phase}) not converged after "
@@ -201,13 +230,35 @@ class _Runner:
             dGamma = differential_nonaffinity(u, dgamma, self.length)
         moments = force_moments(f)
         row = {"direction": direction, "phase": phase, **step.as_row(), "rigid": rigid,
-               "runs": runs, "psi": participation(f, self.p.psi_tol) if rigid else 0.0,
+               "runs": runs, "settled": settled,
+               "psi": participation(f, self.p.psi_tol) if rigid else 0.0,
                "M1": moments[1], "M2": moments[2], "M3": moments[3],
                "step_dgamma": dgamma, "dGamma": dGamma}
         self.rows.append(row)
         if self.on_step is not None:
             self.on_step(row)
         return step, rigid
+
+    def _settle(self, gamma: float | None, direction: int) -> tuple[StepResult, bool]:
+        """The settled-rigidity ladder (module docstring) from the current state, sheared
+        to ``gamma`` first unless None: (step of the last rung, True if declared rigid)."""
+        p, comp = self.p, self.component
+        residue = p.settle_margin / self.length ** (self.network.dim - 1)
+        step, previous = None, None
+        for k in range(p.settle_rungs, 0, -1):
+            loosen = 10.0 ** k
+            more = (self.engine.step_to(gamma, loosen) if step is None and gamma is not None
+                    else self.engine.relax(loosen))
+            step = more if step is None else _combined(step, more, f"rung {loosen:g}")
+            if not more.converged:
+                return step, False
+            sigma = step.sigma(comp)
+            if (previous is not None
+                    and direction * sigma >= p.threshold + residue * step.fnorm
+                    and abs(sigma - previous) <= p.settle * (abs(sigma) - p.threshold)):
+                return step, True
+            previous = sigma
+        return step, False
 
     def direction(self, direction: int, excess: np.ndarray) -> tuple[CriticalStrain, np.ndarray]:
         """Bracket, bisect and sweep one direction from the current (gamma = 0) state.
@@ -227,7 +278,7 @@ class _Runner:
             if abs(gamma) > p.gamma_max + 1e-12:
                 raise ParameterError("gamma_max", f"no rigid state found up to |gamma| = "
                                                   f"{p.gamma_max:g} (direction {direction:+d})")
-            step, rigid = self.relaxed(gamma, "bracketing", direction)
+            step, rigid = self.relaxed(gamma, "bracketing", direction, settle=True)
             if rigid:
                 hi = gamma
                 break
@@ -239,7 +290,7 @@ class _Runner:
         for _ in range(p.bisections):
             mid = 0.5 * (lo + hi)
             eng.restore_state(floppy)
-            step, rigid = self.relaxed(mid, "bisection", direction)
+            step, rigid = self.relaxed(mid, "bisection", direction, settle=True)
             if rigid:
                 hi = mid
             else:
@@ -303,6 +354,13 @@ class _Runner:
         front = ["direction", "phase", "gamma", "gamma_c", "excess", "energy"]
         rest = [c for c in table.columns if c not in front]
         return table[[c for c in front if c in table] + rest]
+
+
+def _combined(first: StepResult, then: StepResult, label: str = "then") -> StepResult:
+    """``then`` with the iterations, evaluations and stop chain of ``first`` prepended."""
+    return dataclasses.replace(then, iterations=first.iterations + then.iterations,
+                               evaluations=first.evaluations + then.evaluations,
+                               stop=f"{first.stop}; {label}: {then.stop}")
 
 
 def _start(runner: _Runner) -> Any:

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .conventions import VOIGT, shear_component
+from .errors import check_range
 from .network import Box, Network
 
 
@@ -66,11 +67,12 @@ class ShearEngine(Protocol):
     def box(self) -> Box:
         """The periodic box at the current strain."""
 
-    def relax(self) -> StepResult:
-        """Minimize at the current strain."""
+    def relax(self, loosen: float = 1.0) -> StepResult:
+        """Minimize at the current strain, to ``loosen`` (>= 1) times the engine's force
+        tolerance (``StepResult.converged`` refers to that loosened tolerance)."""
 
-    def step_to(self, gamma: float) -> StepResult:
-        """Affine simple shear from the current strain to ``gamma``, then minimize."""
+    def step_to(self, gamma: float, loosen: float = 1.0) -> StepResult:
+        """Affine simple shear from the current strain to ``gamma``, then :meth:`relax`."""
 
     def positions(self) -> np.ndarray:
         """Current node positions, shape (N, dim), in network node order."""
@@ -80,6 +82,11 @@ class ShearEngine(Protocol):
 
     def restore_state(self, state: Any) -> None:
         """Return to a snapshot taken by :meth:`save_state`, without re-shearing."""
+
+
+def check_loosen(loosen: float) -> float:
+    """Validated tolerance factor of :meth:`ShearEngine.relax` (>= 1)."""
+    return check_range("loosen", float(loosen), 1.0)
 
 
 def differential_modulus(gamma: np.ndarray, sigma: np.ndarray) -> np.ndarray:

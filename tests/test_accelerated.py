@@ -1,6 +1,9 @@
-"""The accelerated relaxation (``Minimizer(polish="newton")``) against plain LAMMPS FIRE."""
+"""The accelerated relaxation (``Minimizer(polish="newton")``) against plain LAMMPS FIRE, and
+the settled-rigidity protocol (``Protocol(settle=...)``) against converging every trial."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -21,10 +24,10 @@ def network():
     return triangular(W=12, z=3.3, seed=1)
 
 
-def _critical(net, minimizer):
+def _critical(net, minimizer, protocol=PROTOCOL):
     rows = []
     with LammpsShear(net, minimizer=minimizer) as sim:
-        result = critical_strain(sim, PROTOCOL, on_step=rows.append)
+        result = critical_strain(sim, protocol, on_step=rows.append)
     return result, rows
 
 
@@ -45,6 +48,22 @@ def test_newton_agrees_with_fire_on_gamma_c_and_sigma(network):
             assert abs(b["sigma_xy"]) < 1e-8
     assert compared >= 3  # the rigid bracketing/bisection states and the two sweep points
     assert any("newton" in r["stop"] for r in newton_rows)
+
+
+def test_settled_rigidity_agrees_with_converged_trials(network):
+    fire = Minimizer(style="fire", ftol=1e-12, polish=None)
+    full, full_rows = _critical(network, fire)
+    fast, fast_rows = _critical(network, fire, dataclasses.replace(PROTOCOL, settle=0.25))
+    assert fast.gamma_c == pytest.approx(full.gamma_c, rel=1e-6)
+    assert fast.K_c == pytest.approx(full.K_c, rel=1e-3)
+    assert [r["rigid"] for r in fast_rows] == [r["rigid"] for r in full_rows]
+    settled = [(a, b) for a, b in zip(full_rows, fast_rows) if b["settled"]]
+    assert settled and all(a["rigid"] for a, _ in settled)
+    for a, b in settled:  # decided at a looser rung: stress within the settle bound
+        assert b["fnorm"] > 1e-12 and b["sigma_xy"] == pytest.approx(a["sigma_xy"], rel=0.25)
+    for a, b in zip(full_rows, fast_rows):
+        assert b["settled"] or b["fnorm"] <= 1e-12
+    assert sum(r["iterations"] for r in fast_rows) < sum(r["iterations"] for r in full_rows)
 
 
 def test_newton_result_is_lammps_own_evaluation(network):

@@ -21,15 +21,21 @@ class Analytic:
     """Engine with sigma_xy = s K_c (|gamma| - gamma_c)+ (s = sign gamma), affine positions.
 
     ``unconverged[k]`` = number of runs that stop short of convergence at the k-th step_to.
+    ``residue``: minimizer residue, sigma_xy += residue x loosen (the tolerance factor);
+    ``stuck``: a residue that stays the same at every loosened tolerance and is gone at the
+    full one (a minimizer creeping in a flat landscape); fnorm = 1e-12 x loosen.
     Records (from, to) of every step_to and the strain of every restore_state.
     """
 
     mu, kappa = 1.0, 0.0
 
-    def __init__(self, network: Network, gamma_c: float, K_c: float, unconverged=None):
-        self.network, self.gc, self.kc = network, gamma_c, K_c
+    def __init__(self, network: Network, gamma_c: float, K_c: float, unconverged=None,
+                 residue: float = 0.0, stuck: float = 0.0):
+        self.network, self.gc, self.kc, self.residue = network, gamma_c, K_c, residue
+        self.stuck = stuck
         self.unconverged = dict(unconverged or {})
         self._gamma, self.steps, self.restored, self._left = 0.0, [], [], 0
+        self.loosens: list[float] = []
 
     @property
     def gamma(self) -> float:
@@ -39,20 +45,23 @@ class Analytic:
     def box(self):
         return strained_box(self.network.box, self._gamma)
 
-    def _result(self) -> StepResult:
+    def _result(self, loosen: float) -> StepResult:
         self._left -= 1
         s = (1 if self._gamma >= 0 else -1) * self.kc * max(abs(self._gamma) - self.gc, 0.0)
-        return StepResult(self._gamma, 0.5 * s * s, (0.0, 0.0, 0.0, s, 0.0, 0.0), 7, 8, 0.0,
-                          0.0, "exact", self._left < 0)
+        s += self.residue * loosen + (self.stuck if loosen > 1 else 0.0)
+        return StepResult(self._gamma, 0.5 * s * s, (0.0, 0.0, 0.0, s, 0.0, 0.0), 7, 8,
+                          1e-12 * loosen, 1e-12 * loosen, "exact", self._left < 0)
 
-    def relax(self) -> StepResult:
-        return self._result()
+    def relax(self, loosen: float = 1.0) -> StepResult:
+        self.loosens.append(loosen)
+        return self._result(loosen)
 
-    def step_to(self, gamma: float) -> StepResult:
+    def step_to(self, gamma: float, loosen: float = 1.0) -> StepResult:
         self.steps.append((self._gamma, gamma))
+        self.loosens.append(loosen)
         self._gamma = gamma
         self._left = self.unconverged.get(len(self.steps), 0)
-        return self._result()
+        return self._result(loosen)
 
     def positions(self) -> np.ndarray:
         x = np.array(self.network.positions)
@@ -92,6 +101,40 @@ def test_bisection_restarts_from_last_floppy_state(small, direction):
     assert floppy == r.gamma_lo and eng.restored[-1] == r.gamma_lo
     # the K_c sweep starts from the last floppy state, at gamma_c +- 1e-6
     assert eng.steps[33] == (r.gamma_lo, pytest.approx(r.gamma_c + direction * 1e-6))
+
+
+@pytest.mark.parametrize("residue", [0.0, 1e-13, -1e-13])
+def test_settled_rigidity_decides_rigid_trials_early_and_converges_floppy_ones(small, residue):
+    gc, kc = 0.123456789, 0.05
+    full = critical_strain(Analytic(small, gc, kc, residue=residue), Protocol(bisections=20))
+    rows = []
+    eng = Analytic(small, gc, kc, residue=residue)
+    fast = critical_strain(eng, Protocol(bisections=20, settle=0.25), on_step=rows.append)
+    # same classification of every trial, hence the same bracket
+    assert (fast.gamma_lo, fast.gamma_hi) == (full.gamma_lo, full.gamma_hi)
+    trials = [r for r in rows if r["phase"] in ("bracketing", "bisection")]
+    for r in trials:
+        if r["settled"]:
+            assert r["rigid"] and abs(r["sigma_xy"]) >= 1e-9
+        else:
+            assert r["converged"]
+    settled = [r for r in trials if r["settled"]]
+    assert len(settled) >= 5 and not any(r["settled"] for r in rows if r["phase"] == "sweep")
+    # a floppy trial runs the whole ladder 1e5 .. 10, then the full tolerance
+    assert eng.loosens[:7] == [1.0, 1e5, 1e4, 1e3, 1e2, 10.0, 1.0]
+
+
+def test_settled_rigidity_is_not_fooled_by_a_stuck_residue(small):
+    """A residue that does not change between rungs passes the settle test; the margin on
+    the rung's force norm (and the sign of the shear) keeps it from being taken as rigid."""
+    gc, kc, p = 0.123456789, 0.05, dict(bisections=20, settle=0.25)
+    full = critical_strain(Analytic(small, gc, kc), Protocol(bisections=20))
+    for stuck in (5e-9, -5e-9):
+        safe = critical_strain(Analytic(small, gc, kc, stuck=stuck), Protocol(**p))
+        assert (safe.gamma_lo, safe.gamma_hi) == (full.gamma_lo, full.gamma_hi)
+    fooled = critical_strain(Analytic(small, gc, kc, stuck=5e-9),
+                             Protocol(**p, settle_margin=0.0))
+    assert fooled.gamma_hi < full.gamma_lo
 
 
 def test_unconverged_steps_are_retried_then_refused(small):

@@ -21,7 +21,7 @@ from ..conventions import MU, force_floor, stress_from_pressure, strain_from_til
 from ..errors import LammpsError, ParameterError, check_range
 from ..io import write_data
 from ..network import Box, Network
-from ..shear import StepResult
+from ..shear import StepResult, check_loosen
 from ._load import lammps_module, new_instance
 from .decks import run_deck, set_variables, template_dir
 from .settings import Minimizer
@@ -118,16 +118,24 @@ class LammpsShear:
             self._log_offset = f.tell()
         return parse_minimize_log(text)
 
-    def _minimize(self) -> StepResult:
-        """Relax at the current box (deck ``relax``), polish if asked, read results."""
+    def _minimize(self, loosen: float = 1.0) -> StepResult:
+        """Relax at the current box (deck ``relax``) to ``loosen`` x ftol, polish if asked,
+        read results."""
         m = self.minimizer
-        if m.polish == "newton":
-            info = self._newton_minimize()
-        else:
-            self._run("relax")
-            info = self._minimize_summary()
-            if not self._converged(info) and m.polish and m.polish != m.style:
-                info = self._continue(info, m.polish)
+        ftol = m.ftol * check_loosen(loosen)
+        if ftol != m.ftol:
+            self._set(ftol=ftol)
+        try:
+            if m.polish == "newton":
+                info = self._newton_minimize(ftol)
+            else:
+                self._run("relax")
+                info = self._minimize_summary()
+                if not self._converged(info, ftol) and m.polish and m.polish != m.style:
+                    info = self._continue(info, m.polish)
+        finally:
+            if ftol != m.ftol:
+                self._set(ftol=m.ftol)
         longest = float(self.network.bond_lengths(self.positions(), self.box).max())
         if longest >= self.comm_cutoff:
             raise LammpsError(f"a bond stretched to {longest:.6g}, beyond comm_cutoff = "
@@ -136,8 +144,8 @@ class LammpsShear:
         p = np.array(self._lmp.numpy.extract_compute("lmpf_p", lmp.LMP_STYLE_GLOBAL,
                                                      lmp.LMP_TYPE_VECTOR), dtype=float)
         return StepResult(gamma=self._gamma, energy=float(self._lmp.get_thermo("pe")),
-                          stress=tuple(float(v) for v in stress_from_pressure(p)), converged=self._converged(info),
-                          **info)
+                          stress=tuple(float(v) for v in stress_from_pressure(p)),
+                          converged=self._converged(info, ftol), **info)
 
     def _continue(self, info: dict, style: str) -> dict:
         """Relax again with ``style`` from where the last run stopped; summary of both."""
@@ -152,15 +160,15 @@ class LammpsShear:
         more["evaluations"] += info["evaluations"]
         return more
 
-    def _newton(self, counts: dict, stops: list[str]) -> dict:
+    def _newton(self, counts: dict, stops: list[str], ftol: float) -> dict:
         """One attempt of the reference Newton (at most newton_maxiter iterations) from the
-        current LAMMPS positions towards ftol, then the LAMMPS re-evaluation; summary with
+        current LAMMPS positions towards ``ftol``, then the LAMMPS re-evaluation; summary with
         ``counts`` (iterations, evaluations so far) added."""
         from ..reference.engine import polish_bonds
         m = self.minimizer
         # the 2-norm target sits below ftol by the round-off gap between numpy and LAMMPS
         x, iters, evals, stop = polish_bonds(self.network, self.positions(), self.box,
-                                             mu=self.mu, ftol=0.5 * m.ftol,
+                                             mu=self.mu, ftol=0.5 * ftol,
                                              maxiter=m.newton_maxiter)
         self._scatter(x)
         self._run("evaluate")
@@ -170,32 +178,32 @@ class LammpsShear:
                 "fnorm": float(self._lmp.get_thermo("fnorm")),
                 "fmax": float(self._lmp.get_thermo("fmax"))}
 
-    def _newton_minimize(self) -> dict:
+    def _newton_minimize(self, ftol: float) -> dict:
         """Tolerance ladder: ``style`` to newton_ftol, then Newton (:meth:`_newton`); while
-        LAMMPS still finds the force 2-norm above ftol, ``style`` continues from the Newton
-        result to a 10x tighter rung and Newton tries again. The last rung is ftol itself
+        LAMMPS still finds the force 2-norm above ``ftol``, ``style`` continues from the Newton
+        result to a 10x tighter rung and Newton tries again. The last rung is ``ftol`` itself
         (``style`` alone)."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
-        rung = max(m.ftol, m.newton_ftol)
+        rung = max(ftol, m.newton_ftol)
         while True:
             self._set(ftol=rung)
             try:
                 self._run("relax")
             finally:
-                self._set(ftol=m.ftol)
+                self._set(ftol=ftol)
             more = self._minimize_summary()
             stops.append(f"{m.style} to {rung:g}: {more['stop']}")
             more["iterations"] += info["iterations"]
             more["evaluations"] += info["evaluations"]
             info = more
-            if info["fnorm"] <= m.ftol or rung <= m.ftol:
+            if info["fnorm"] <= ftol or rung <= ftol:
                 break
-            info = self._newton(info, stops)
-            if info["fnorm"] <= m.ftol:
+            info = self._newton(info, stops, ftol)
+            if info["fnorm"] <= ftol:
                 break
-            rung = max(m.ftol, 0.1 * rung)
+            rung = max(ftol, 0.1 * rung)
         info["stop"] = "; ".join(stops)
         return info
 
@@ -204,9 +212,9 @@ class LammpsShear:
         x[:, : self.network.dim] = positions
         self._lmp.scatter_atoms("x", 1, 3, np.ctypeslib.as_ctypes(x.ravel()))
 
-    def _converged(self, info: dict) -> bool:
+    def _converged(self, info: dict, ftol: float) -> bool:
         m = self.minimizer
-        return info["fnorm"] <= m.ftol or (m.etol > 0 and info["stop"] == "energy tolerance")
+        return info["fnorm"] <= ftol or (m.etol > 0 and info["stop"] == "energy tolerance")
 
     # -- ShearEngine -------------------------------------------------------------------------
     @property
@@ -214,14 +222,14 @@ class LammpsShear:
         """Current simple-shear strain (unwrapped: box flips do not change it)."""
         return self._gamma
 
-    def relax(self) -> StepResult:
-        return self._minimize()
+    def relax(self, loosen: float = 1.0) -> StepResult:
+        return self._minimize(loosen)
 
-    def step_to(self, gamma: float) -> StepResult:
+    def step_to(self, gamma: float, loosen: float = 1.0) -> StepResult:
         self._set(gamma=float(gamma))
         self._run("deform")
         self._gamma = float(gamma)
-        return self._minimize()
+        return self._minimize(loosen)
 
     def evaluate(self) -> tuple[float, np.ndarray, np.ndarray]:
         """Energy, stress (Voigt, sigma = -p) and forces (N, dim) of the current configuration,

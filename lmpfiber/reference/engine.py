@@ -22,7 +22,7 @@ from ..conventions import MU, SHEAR_TILT, bond_tension
 from ..errors import ConvergenceError, ParameterError, check_range
 from ..network import Box, Network
 from ..observables import strained_box
-from ..shear import StepResult
+from ..shear import StepResult, check_loosen
 from ..bending import bending_triplets
 from .bending import bending_energy, bending_gradient, bending_hessian, bending_stress
 from .energy import bond_geometry, energy_and_gradient, hessian, stress
@@ -96,17 +96,19 @@ class ReferenceShear:
         self._gamma = float(state.gamma)
 
     # -- deformation and relaxation -----------------------------------------------------------
-    def step_to(self, gamma: float) -> StepResult:
+    def step_to(self, gamma: float, loosen: float = 1.0) -> StepResult:
         """Affine simple shear from the current strain to ``gamma``, then :meth:`relax`."""
         _, moved, across = SHEAR_TILT[self.network.dim]
         dgamma = float(gamma) - self._gamma
         self._x[:, moved] += dgamma * (self._x[:, across] - self.network.box.origin[across])
         self._gamma = float(gamma)
-        return self.relax()
+        return self.relax(loosen)
 
-    def relax(self) -> StepResult:
-        """Minimize the energy at the current strain: L-BFGS, then :func:`newton_polish`."""
+    def relax(self, loosen: float = 1.0) -> StepResult:
+        """Minimize the energy at the current strain: L-BFGS, then :func:`newton_polish`, to
+        max |force component| < loosen x gtol."""
         net, box, mu, shape = self.network, self.box, self.mu, self._x.shape
+        gtol = self.gtol * check_loosen(loosen)
         args = (box, net.bonds, net.rest_lengths, mu)
         bend = (box, self._triplets, self._k_bend) if self.kappa > 0 else None
         fun, hess, noise = objective(net, box, mu, bend)
@@ -116,10 +118,10 @@ class ReferenceShear:
         with threadpool_limits(limits=1, user_api="blas"):
             res = so.minimize(fun, self._x.ravel(), jac=True, method="L-BFGS-B",
                               options={"maxiter": self.maxiter, "maxfun": 2 * self.maxiter,
-                                       "maxcor": 30, "ftol": 0.0, "gtol": self.gtol})
+                                       "maxcor": 30, "ftol": 0.0, "gtol": gtol})
             x, iterations, evaluations, stop = newton_polish(
                 res.x, fun, hess, noise, dim=net.dim,
-                gtol=self.gtol, maxiter=self.newton_maxiter,
+                gtol=gtol, maxiter=self.newton_maxiter,
                 shift_floor=_SHIFT_FLOOR * mu / l0_min, radius=0.1 * l0_min)
         self._x = x.reshape(shape)
         e, g = fun(x)
@@ -131,7 +133,7 @@ class ReferenceShear:
                           iterations=int(res.nit) + iterations,
                           evaluations=int(res.nfev) + evaluations,
                           fnorm=float(np.linalg.norm(g)), fmax=fmax, stop=stop,
-                          converged=fmax < self.gtol)
+                          converged=fmax < gtol)
 
 
 def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
