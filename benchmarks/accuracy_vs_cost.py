@@ -11,8 +11,11 @@ points for K_c) and is compared with a tight reference run of the same network:
 * cost: wall time (s), force evaluations and iterations (LAMMPS + Newton) of the whole run
 
 Strategies: LAMMPS FIRE, CG (``min_modify line backtrack``) and CG with ``line quadratic``
-at ftol 1e-8 ... 1e-12, and the accelerated ``newton`` strategy (FIRE to ``newton_ftol``, then
-the reference trust-region Newton, ladder of :class:`lmpfiber.lammps.Minimizer`). Reference:
+at ftol 1e-8 ... 1e-12, the accelerated ``newton`` strategy (FIRE to ``newton_ftol``, then
+the reference trust-region Newton, ladder of :class:`lmpfiber.lammps.Minimizer`) and
+``settle`` (``newton`` with the settled-rigidity protocol, ``Protocol(settle=0.25)``).
+``--models`` adds a small instance of every other model at the paper's z (seed 1): the
+strategies of ``--model-strategies`` against that network's own tightest FIRE run. Reference:
 the tightest plain-FIRE run of each size (W = 20: ftol 1e-13; 1e-14 is below the round-off
 floor of the force 2-norm; W = 50: ftol 1e-12, to fit the time). Timings are wall time on a
 shared machine: noisy, compare evaluations too. Protocol reduced only in the sweep: K_c needs
@@ -21,53 +24,84 @@ its first two points, so critical_strain stops there.
 Usage (one command, results cached in benchmarks/results/accuracy_vs_cost.json, so an
 interrupted run resumes and ``--plot-only`` redraws):
     python benchmarks/accuracy_vs_cost.py [--W 20 50] [--seed 1] [--strategies fire:1e-12 ...]
+        [--models mikado voronoi packing-2d packing-3d phantom]
 Writes benchmarks/results/accuracy_vs_cost.md (table) and accuracy_vs_cost.png (plot).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-from lmpfiber.generators import triangular
+from lmpfiber.conventions import force_floor, shear_component
+from lmpfiber.errors import ConvergenceError
+from lmpfiber.generators import generate, triangular
+from lmpfiber.io.atomic import write_text_atomic
 from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import Protocol, critical_strain
 
 RESULTS = Path(__file__).parent / "results"
 SIGMA_FLOOR = 1e-8
 
-#: name -> Minimizer keywords; names are ``family:ftol``.
+#: name -> (Minimizer keywords, Protocol keywords); names are ``family:ftol``.
 FAMILIES = {
-    "fire": dict(style="fire", polish=None),
-    "cg": dict(style="cg", line="backtrack", polish="fire"),
-    "cg-quadratic": dict(style="cg", line="quadratic", polish="fire"),
-    "newton": dict(style="fire", polish="newton"),
+    "fire": (dict(style="fire", polish=None), {}),
+    "cg": (dict(style="cg", line="backtrack", polish="fire"), {}),
+    "cg-quadratic": (dict(style="cg", line="quadratic", polish="fire"), {}),
+    "newton": (dict(style="fire", polish="newton"), {}),
+    "settle": (dict(style="fire", polish="newton"), dict(settle=0.25)),
 }
 DEFAULT = ([f"{f}:{t:g}" for f in ("fire", "cg", "cg-quadratic") for t in (1e-8, 1e-10, 1e-12)]
-           + ["newton:1e-10", "newton:1e-12"])
+           + ["newton:1e-10", "newton:1e-12", "settle:1e-12"])
+#: The small instance of every other model (seed 1), as ``generate`` keywords.
+MODELS = {
+    "mikado": dict(model="mikado", W=12, z=3.3),
+    "voronoi": dict(model="voronoi", W=8, z=2.6),
+    "packing-2d": dict(model="packing", W=8, z=3.3),
+    "packing-3d": dict(model="packing", W=5, z=3.3, dim=3),
+    "phantom": dict(model="triangular", W=16, z=3.3, phantom=True),
+}
+MODEL_STRATEGIES = ["fire:1e-10", "fire:1e-12", "cg-quadratic:1e-12", "newton:1e-12",
+                    "settle:1e-12"]
 
 
 def minimizer(name: str) -> Minimizer:
     family, ftol = name.split(":")
-    return Minimizer(ftol=float(ftol), **FAMILIES[family])
+    return Minimizer(ftol=float(ftol), **FAMILIES[family][0])
 
 
 def run(net, name: str, protocol: Protocol) -> dict:
-    """One critical_strain run; its result, cost and the bracketing sigma_xy."""
+    """One critical_strain run; its result, cost and the bracketing sigma_s (sigma_xy, 3D
+    sigma_xz); ``failed`` holds the ConvergenceError of a run that did not finish."""
     rows = []
+    comp = f"sigma_{shear_component(net.dim)}"
+    protocol = dataclasses.replace(protocol, **FAMILIES[name.split(":")[0]][1])
     t0 = time.perf_counter()
-    with LammpsShear(net, minimizer=minimizer(name)) as sim:
-        r = critical_strain(sim, protocol, on_step=rows.append)
+    try:
+        with LammpsShear(net, minimizer=minimizer(name)) as sim:
+            r = critical_strain(sim, protocol, on_step=rows.append)
+    except ConvergenceError as err:
+        return {"name": name, "failed": str(err).split(";")[0],
+                "seconds": time.perf_counter() - t0}
     seconds = time.perf_counter() - t0
-    bracket = [(row["gamma"], row["sigma_xy"]) for row in rows if row["phase"] == "bracketing"]
+    bracket = [(row["gamma"], row[comp]) for row in rows if row["phase"] == "bracketing"]
     return {"name": name, "gamma_c": r.gamma_c, "K_c": r.K_c, "seconds": seconds,
             "evaluations": int(sum(row["evaluations"] for row in rows)),
             "iterations": int(sum(row["iterations"] for row in rows)),
             "bracket": bracket}
+
+
+def _reference_for(net, name: str) -> str:
+    """``name``, or plain FIRE at the first decade above the network's force round-off floor
+    (short Mikado bonds) when ``name``'s ftol is below it."""
+    ftol = float(name.split(":")[1])
+    floor = force_floor(net)
+    return name if floor < ftol else f"fire:{10.0 ** np.ceil(np.log10(floor)):g}"
 
 
 def errors(res: dict, ref: dict) -> dict:
@@ -79,26 +113,43 @@ def errors(res: dict, ref: dict) -> dict:
 
 
 def reference_of(runs: dict) -> str | None:
-    """The tightest plain-FIRE run of one size: the reference of that size."""
-    fire = [n for n in runs if n.split(":")[0] == "fire"]
+    """The tightest finished plain-FIRE run of one network: its reference."""
+    fire = [n for n in runs if n.split(":")[0] == "fire" and "failed" not in runs[n]]
     return min(fire, key=lambda n: float(n.split(":")[1])) if fire else None
 
 
 def table(cache: dict) -> str:
-    lines = ["| W | strategy | γc rel. err | Kc rel. err | σ rel. err | wall s | evaluations "
-             "| iterations |", "|---|---|---|---|---|---|---|---|"]
-    for W, runs in sorted(cache.items(), key=lambda kv: int(kv[0])):
+    lines = ["| network | strategy | γc rel. err | Kc rel. err | σ rel. err | wall s | "
+             "evaluations | iterations |", "|---|---|---|---|---|---|---|---|"]
+    for W, runs in sorted(cache.items(), key=_order):
         reference = reference_of(runs)
         if reference is None:
             continue
         ref = runs[reference]
         for name, res in sorted(runs.items(), key=lambda kv: kv[1]["seconds"]):
+            if "failed" in res:
+                lines.append(f"| {_label(W)} | {name} | failed: {res['failed']} | | | "
+                             f"{res['seconds']:.1f} | | |")
+                continue
             e = errors(res, ref)
             tag = " (reference)" if name == reference else ""
-            lines.append(f"| {W} | {name}{tag} | {e['gamma_c']:.1e} | {e['K_c']:.1e} | "
+            lines.append(f"| {_label(W)} | {name}{tag} | {e['gamma_c']:.1e} | {e['K_c']:.1e} | "
                          f"{e['sigma']:.1e} | {res['seconds']:.1f} | {res['evaluations']} | "
                          f"{res['iterations']} |")
     return "\n".join(lines)
+
+
+def _order(item: tuple[str, dict]) -> tuple[int, str]:
+    """Triangular sizes (keys "20", "50", ...) first, by W, then the other models."""
+    key = item[0]
+    return (int(key), "") if key.isdigit() else (10**9, key)
+
+
+def _label(key: str) -> str:
+    if key.isdigit():
+        return f"triangular W={key}"
+    kw = {k: v for k, v in MODELS[key].items() if k != "model"}
+    return f"{key} " + " ".join(f"{k}={v}" for k, v in kw.items() if k not in ("phantom", "dim"))
 
 
 def plot(cache: dict, path: Path) -> None:
@@ -106,7 +157,7 @@ def plot(cache: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
-    markers = dict(zip(sorted(cache, key=int), "os^dv"))
+    markers = dict(zip(sorted(cache, key=lambda k: _order((k, {}))), "os^dvP*Xh"))
     for W, runs in cache.items():
         reference = reference_of(runs)
         if reference is None:
@@ -114,19 +165,20 @@ def plot(cache: dict, path: Path) -> None:
         ref = runs[reference]
         for family in FAMILIES:
             pts = sorted((res["seconds"], errors(res, ref)) for n, res in runs.items()
-                         if n.split(":")[0] == family and n != reference)
+                         if n.split(":")[0] == family and n != reference
+                         and "failed" not in res)
             if not pts:
                 continue
             t = [p[0] for p in pts]
             for ax, key in zip(axes, ("gamma_c", "K_c", "sigma")):
                 err = [max(p[1][key], 1e-16) for p in pts]
-                ax.loglog(t, err, marker=markers[W], label=f"{family}, W={W}")
+                ax.loglog(t, err, marker=markers[W], label=f"{family}, {_label(W)}")
     for ax, key in zip(axes, ("γc", "Kc", "σxy (bracketing)")):
         ax.set_xlabel("wall time (s), shared 2-core machine")
         ax.set_ylabel(f"relative error of {key}")
         ax.axhline(1e-6, color="grey", lw=0.5, ls="--")
     axes[0].legend(fontsize=7)
-    fig.suptitle("triangular z=3.3, critical_strain; reference: tightest FIRE run of each W; "
+    fig.suptitle("critical_strain; reference: tightest FIRE run of each network; "
                  "error 0 drawn at 1e-16; "
                  "points along a curve: ftol ladder")
     fig.savefig(path, dpi=150)
@@ -138,8 +190,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--strategies", nargs="+", default=DEFAULT)
     ap.add_argument("--reference", default="fire:1e-13",
-                    help="reference run, done first (the tightest FIRE run of a size is its "
-                         "reference in the table)")
+                    help="reference run, done first (the tightest FIRE run of a network is its "
+                         "reference in the table; raised above the network's force round-off "
+                         "floor)")
+    ap.add_argument("--models", nargs="*", default=[], choices=sorted(MODELS))
+    ap.add_argument("--model-strategies", nargs="+", default=MODEL_STRATEGIES)
     ap.add_argument("--bisections", type=int, default=20)
     ap.add_argument("--plot-only", action="store_true")
     args = ap.parse_args()
@@ -147,20 +202,27 @@ def main() -> None:
     cache_path = RESULTS / "accuracy_vs_cost.json"
     cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
     protocol = Protocol(bisections=args.bisections)
+    jobs = [(str(W), lambda W=W: triangular(W=W, z=3.3, seed=args.seed), args.strategies)
+            for W in args.W]
+    jobs += [(m, lambda m=m: generate(seed=1, **MODELS[m]), args.model_strategies)
+             for m in args.models]
     if not args.plot_only:
-        for W in args.W:
-            net = triangular(W=W, z=3.3, seed=args.seed)
-            runs = cache.setdefault(str(W), {})
-            for name in [args.reference] + [s for s in args.strategies if s != args.reference]:
+        for key, make, strategies in jobs:
+            net = make()
+            runs = cache.setdefault(key, {})
+            reference = _reference_for(net, args.reference)
+            for name in [reference] + [s for s in strategies if s != reference]:
                 if name in runs:
                     continue
-                runs[name] = run(net, name, protocol)
-                print(f"W={W} {name}: gamma_c {runs[name]['gamma_c']:.12g} K_c "
-                      f"{runs[name]['K_c']:.6g} {runs[name]['seconds']:.1f} s", flush=True)
-                cache_path.write_text(json.dumps(cache, indent=1))
-    text = (f"Triangular z = 3.3, seed {args.seed}, `critical_strain` with "
+                runs[name] = res = run(net, name, protocol)
+                print(f"{_label(key)} {name}: "
+                      + (res["failed"] if "failed" in res else
+                         f"gamma_c {res['gamma_c']:.12g} K_c {res['K_c']:.6g}")
+                      + f" {res['seconds']:.1f} s", flush=True)
+                write_text_atomic(cache_path, json.dumps(cache, indent=1))
+    text = (f"Triangular z = 3.3, seed {args.seed} (other models: seed 1), `critical_strain` with "
             f"Protocol(bisections={args.bisections}) (K_c from the first two sweep points); "
-            "reference: the tightest FIRE run of each W (marked). Errors are relative; sigma: "
+            "reference: the tightest FIRE run of each network (marked). Errors are relative; sigma: "
             "max over the bracketing steps with sigma_xy > 1e-8. Wall times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
     (RESULTS / "accuracy_vs_cost.md").write_text(text)

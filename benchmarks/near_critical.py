@@ -9,6 +9,10 @@ row per step: strain, distance to the final bracket, rigid or floppy, sigma_xy, 
 minimizer iterations, wall time and the minimizer's stop chain. Then, with ``--from-rigid``,
 it repeats the rigid steps starting from the first rigid bracketing state (unsheared to the
 step's strain) instead of the last floppy one, to show whether that start changes the state.
+With ``--ladder N`` it repeats the first N rigid steps from their floppy start with plain FIRE
+along a ladder of force tolerances 1e-5 .. 1e-12, one row per rung (cumulative iterations,
+E, sigma_xy, CPU time): how early the stress of a rigid state settles
+(``Protocol(settle=...)``).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--steps", type=int, default=8)
     ap.add_argument("--polish", default="newton")
     ap.add_argument("--from-rigid", action="store_true")
+    ap.add_argument("--ladder", type=int, default=0)
     args = ap.parse_args(argv)
     net = triangular(W=args.W, z=3.3, seed=args.seed)
     sim = LammpsShear(net, minimizer=Minimizer(polish=args.polish))
@@ -60,20 +65,39 @@ def main(argv: list[str] | None = None) -> None:
               f"{seconds:.1f} | {step.stop} |", flush=True)
         if rigid:
             hi = mid
-            rigid_rows.append((mid, step))
+            rigid_rows.append((mid, step, floppy))
         else:
             floppy, lo = sim.save_state(), mid
     if args.from_rigid:
         print("\nRigid steps restarted from the first rigid bracketing state:\n")
         print("| gamma | sigma_xy (from floppy) | sigma_xy (from rigid) | iterations | wall (s) |")
         print("|---|---|---|---|---|", flush=True)
-        for mid, step in rigid_rows:
+        for mid, step, _ in rigid_rows:
             sim.restore_state(rigid_state)
             t0 = time.perf_counter()
             other = sim.step_to(mid)
             print(f"| {mid:.10f} | {step.sigma('xy'):.3e} | {other.sigma('xy'):.3e} | "
                   f"{other.iterations} | {time.perf_counter() - t0:.1f} |", flush=True)
+    if args.ladder:
+        _ladder(net, rigid_rows[: args.ladder])
     sim.close()
+
+
+def _ladder(net, rigid_rows) -> None:
+    """Plain FIRE along ftol 1e-5 .. 1e-12 from each rigid step's floppy start."""
+    print("\nRigid steps again from their floppy start, plain FIRE along an ftol ladder:\n")
+    print("| gamma | ftol | iterations (cumulative) | energy | sigma_xy | CPU (s, cumulative) |")
+    print("|---|---|---|---|---|---|", flush=True)
+    with LammpsShear(net, minimizer=Minimizer(polish=None)) as fire:
+        for mid, _, floppy in rigid_rows:
+            fire.restore_state(floppy)
+            iterations, c0 = 0, time.process_time()
+            for k in range(7, -1, -1):  # loosen 1e7 .. 1: ftol 1e-5 .. 1e-12
+                step = fire.step_to(mid, 10.0 ** k) if k == 7 else fire.relax(10.0 ** k)
+                iterations += step.iterations
+                print(f"| {mid:.10f} | {fire.minimizer.ftol * 10.0 ** k:.0e} | {iterations} | "
+                      f"{step.energy:.6e} | {step.sigma('xy'):.6e} | "
+                      f"{time.process_time() - c0:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -17,13 +17,16 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   relaxed along a ladder of tolerances 10^k x the engine's (k = ``settle_rungs`` .. 1) and
   declared rigid as soon as, at a converged rung with force norm f, sigma_s has the sign of
   the shear, s sigma_s >= threshold + ``settle_margin`` f / l^(dim-1) (l the mean rest length;
-  minimizer residue of floppy states measured at <= 0.35 f / l^(dim-1)), and the last decade
+  the margin 1000 because an unfinished state near gamma_c can carry ~30 f / l^(dim-1) that a
+  full relaxation removes: W = 6, sigma 2e-7 at max force 6e-9, floppy once converged; with
+  margin 10 that trial was taken for rigid), and the last decade
   of force changed sigma_s by at most ``settle`` (|sigma_s| - threshold): if the later changes
-  shrink at least geometrically (ratio <= 1/2 per decade; measured ~1e-2), sigma_s stays above
+  shrink at least geometrically (ratio <= 1/2 per decade; measured 0.007-0.4), sigma_s stays above
   the threshold. A floppy state's residual stress falls ~10x per decade and never passes the
   test, so floppy states are always converged to the full tolerance; the table marks settled
-  rows (``settled``, their ``converged`` refers to the rung). ``settle=None`` converges every
-  trial. The states of the sweep are always converged.
+  rows (``settled``, their ``converged`` refers to the rung). Off by default (``settle=None``:
+  every trial converges); the saving and the agreement with full convergence are measured in
+  ``benchmarks/results/settled_rigidity.md``. The states of the sweep are always converged.
 * **Bracketing.** From the relaxed gamma = 0 state, step-wise shear by ``dgamma`` (sign =
   direction) until the first rigid state gamma_R; the step before is gamma_F.
 * **Bisection.** ``bisections`` times: restore the last floppy configuration (positions and
