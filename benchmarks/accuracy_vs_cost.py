@@ -156,8 +156,11 @@ def plot(cache: dict, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
-    markers = dict(zip(sorted(cache, key=lambda k: _order((k, {}))), "os^dvP*Xh"))
+    from matplotlib.lines import Line2D
+    fig, axes = plt.subplots(1, 3, figsize=(13, 5.2), constrained_layout=True)
+    keys = sorted(cache, key=lambda k: _order((k, {})))
+    markers = dict(zip(keys, "os^dvP*Xh"))
+    colors = {f: f"C{i}" for i, f in enumerate(FAMILIES)}
     for W, runs in cache.items():
         reference = reference_of(runs)
         if reference is None:
@@ -172,12 +175,15 @@ def plot(cache: dict, path: Path) -> None:
             t = [p[0] for p in pts]
             for ax, key in zip(axes, ("gamma_c", "K_c", "sigma")):
                 err = [max(p[1][key], 1e-16) for p in pts]
-                ax.loglog(t, err, marker=markers[W], label=f"{family}, {_label(W)}")
-    for ax, key in zip(axes, ("γc", "Kc", "σxy (bracketing)")):
+                ax.loglog(t, err, marker=markers[W], color=colors[family], alpha=0.8)
+    for ax, key in zip(axes, ("γc", "Kc", "σ (bracketing)")):
         ax.set_xlabel("wall time (s), shared 2-core machine")
         ax.set_ylabel(f"relative error of {key}")
         ax.axhline(1e-6, color="grey", lw=0.5, ls="--")
-    axes[0].legend(fontsize=7)
+    handles = ([Line2D([], [], color=c, label=f) for f, c in colors.items()]
+               + [Line2D([], [], color="k", ls="", marker=markers[k], label=_label(k))
+                  for k in keys])
+    fig.legend(handles=handles, loc="outside lower center", ncol=6, fontsize=8)
     fig.suptitle("critical_strain; reference: tightest FIRE run of each network; "
                  "error 0 drawn at 1e-16; "
                  "points along a curve: ftol ladder")
@@ -223,7 +229,10 @@ def main() -> None:
     text = (f"Triangular z = 3.3, seed {args.seed} (other models: seed 1), `critical_strain` with "
             f"Protocol(bisections={args.bisections}) (K_c from the first two sweep points); "
             "reference: the tightest FIRE run of each network (marked). Errors are relative; sigma: "
-            "max over the bracketing steps with sigma_xy > 1e-8. Wall times on a shared "
+            "max over the bracketing steps with sigma_xy > 1e-8 (sigma_xz in 3D; for settle the "
+            "rigid bracketing step is a settled trial, its sigma within the settle bound). "
+            "Reference ftol raised above the network's force round-off floor (Mikado). "
+            "Wall times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
     (RESULTS / "accuracy_vs_cost.md").write_text(text)
     plot(cache, RESULTS / "accuracy_vs_cost.png")
