@@ -1,6 +1,7 @@
 """Wall time of the per-sample protocol (lmpfiber sample) and its split, for several sizes.
 
     python benchmarks/protocol_cost.py --W 20 50 100 --seed 1 [--z 3.3] [--min fire]
+        [--polish newton] [--settle 0.25]
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
@@ -25,8 +26,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--z", type=float, default=3.3)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--min", dest="style", default="fire")
+    ap.add_argument("--polish", default="newton", help="Minimizer.polish ('none': off)")
+    ap.add_argument("--settle", type=float, default=None, help="Protocol.settle (default off)")
     args = ap.parse_args(argv)
-    protocol, minimizer = Protocol(), Minimizer(style=args.style)
+    protocol = Protocol(settle=args.settle)
+    minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish)
     print(f"protocol: {protocol}; minimizer: {minimizer}; z = {args.z}, seed = {args.seed}\n")
     print("| W | nodes | bonds | wall (s) | CPU (s) | bracketing (s) | bisection (s) | sweep (s) | "
           "minimizations | iterations | gamma_c (+/-) | K_c (+/-) |")

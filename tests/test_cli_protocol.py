@@ -113,6 +113,7 @@ def test_bending_sample_record_and_figure(tmp_path, capsys):
 @pytest.mark.parametrize("argv, name", [
     (["critical", "{data}", "--bisections", "0"], "bisections"),
     (["critical", "{data}", "--threshold", "-1e-9"], "--threshold"),
+    (["critical", "{data}", "--settle", "1.5"], "settle: must be in (0, 1)"),
     (["critical", "{data}", "--dgamma", "0.5", "--gamma-max", "0.1"], "gamma_max"),
     (["critical", "{missing}"], "missing.data"),
     (["sample", "triangular", "--W", "7", "--z", "3.3", "--seed", "1", "-o", "{out}"], "W"),
