@@ -86,8 +86,9 @@ def main(argv: list[str] | None = None) -> None:
 def _ladder(net, rigid_rows) -> None:
     """Plain FIRE along ftol 1e-5 .. 1e-12 from each rigid step's floppy start."""
     print("\nRigid steps again from their floppy start, plain FIRE along an ftol ladder:\n")
-    print("| gamma | ftol | iterations (cumulative) | energy | sigma_xy | CPU (s, cumulative) |")
-    print("|---|---|---|---|---|---|", flush=True)
+    print("| gamma | ftol | fnorm | converged | iterations (cumulative) | energy | sigma_xy | "
+          "CPU (s, cumulative) |")
+    print("|---|---|---|---|---|---|---|---|", flush=True)
     with LammpsShear(net, minimizer=Minimizer(polish=None)) as fire:
         for mid, _, floppy in rigid_rows:
             fire.restore_state(floppy)
@@ -95,7 +96,8 @@ def _ladder(net, rigid_rows) -> None:
             for k in range(7, -1, -1):  # loosen 1e7 .. 1: ftol 1e-5 .. 1e-12
                 step = fire.step_to(mid, 10.0 ** k) if k == 7 else fire.relax(10.0 ** k)
                 iterations += step.iterations
-                print(f"| {mid:.10f} | {fire.minimizer.ftol * 10.0 ** k:.0e} | {iterations} | "
+                print(f"| {mid:.10f} | {fire.minimizer.ftol * 10.0 ** k:.0e} | "
+                      f"{step.fnorm:.2e} | {step.converged} | {iterations} | "
                       f"{step.energy:.6e} | {step.sigma('xy'):.6e} | "
                       f"{time.process_time() - c0:.1f} |", flush=True)
 

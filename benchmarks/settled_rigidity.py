@@ -2,8 +2,8 @@
 
     python benchmarks/settled_rigidity.py --W 12 20 --seeds 0 1 2 [--settle 0.25] [--margin 1000]
 
-Triangular z = 3.3, LAMMPS with the default minimizer (FIRE + Newton polish, ftol 1e-12), one
-direction (+). For each network, gamma_c (20 bisections) and K_c with every trial converged
+Triangular z = 3.3, LAMMPS with FIRE + Newton polish (ftol 1e-12, the minimizer of
+``lmpfiber critical``), one direction (+). For each network, gamma_c (20 bisections) and K_c with every trial converged
 (``settle=None``) and with the settled-rigidity test, and one markdown row each: the relative
 difference of gamma_c and K_c, the trials declared rigid early, iterations and CPU time of both.
 gamma_c agrees exactly only if every trial is classified the same way and the floppy states,
@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> None:
     full = Protocol()
     fast = Protocol(settle=args.settle, settle_margin=args.margin)
     print(f"settle = {args.settle:g}, settle_margin = {args.margin:g}; triangular z = 3.3, "
-          "direction +, default minimizer\n")
+          "direction +, FIRE + Newton polish\n")
     print("| W | seed | gamma_c (full) | rel. diff gamma_c | rel. diff K_c | settled trials | "
           "iterations full / settled | CPU s full / settled |")
     print("|---|---|---|---|---|---|---|---|", flush=True)

@@ -17,13 +17,16 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   relaxed along a ladder of tolerances 10^k x the engine's (k = ``settle_rungs`` .. 1) and
   declared rigid as soon as, at a converged rung with force norm f, sigma_s has the sign of
   the shear, s sigma_s >= threshold + ``settle_margin`` f / l^(dim-1) (l the mean rest length;
+  f the engine's force norm: the 2-norm for LAMMPS, the largest component for the reference;
   the margin 1000 because an unfinished state near gamma_c can carry ~30 f / l^(dim-1) that a
-  full relaxation removes: W = 6, sigma 2e-7 at max force 6e-9, floppy once converged; with
-  margin 10 that trial was taken for rigid), and the last decade
-  of force changed sigma_s by at most ``settle`` (|sigma_s| - threshold): if the later changes
-  shrink at least geometrically (ratio <= 1/2 per decade; measured 0.007-0.4), sigma_s stays above
-  the threshold. A floppy state's residual stress falls ~10x per decade and never passes the
-  test, so floppy states are always converged to the full tolerance; the table marks settled
+  full relaxation removes: scipy reference, W = 6, sigma 2e-7 at max force 6e-9, floppy once
+  converged; with margin 10 that trial was taken for rigid), and the last decade of force
+  (rungs whose force norm fell by less than 0.3x are not compared) changed sigma_s by at most
+  ``settle`` (|sigma_s| - threshold): if the later changes shrink at least geometrically
+  (ratio <= 1/2 per decade; measured 0.007-0.4), sigma_s stays above the threshold. A
+  converging floppy state's residual stress falls ~10x per decade and fails the change test;
+  a residue that stays put fails the margin; floppy states are therefore always converged to
+  the full tolerance. The table marks settled
   rows (``settled``, their ``converged`` refers to the rung). Off by default (``settle=None``:
   every trial converges); the saving and the agreement with full convergence are measured in
   ``benchmarks/results/settled_rigidity.md``. The states of the sweep are always converged.
@@ -72,6 +75,8 @@ from .observables import (PSI_REL_TOL, bond_tensions, differential_nonaffinity,
                           participation)
 from .shear import ShearEngine, StepResult, differential_modulus
 
+#: Settled rigidity compares two rungs only if the force norm fell by this factor between them.
+_SETTLE_DECADE = 0.3
 #: Phases of the protocol, in the order they run for each direction.
 PHASES = ("bracketing", "bisection", "sweep")
 
@@ -95,7 +100,7 @@ class Protocol:
     psi_tol     relative tolerance of the participation ratio psi
     settle      settled-rigidity factor in (0, 1) (module docstring), None: off
     settle_rungs  first rung of the settled-rigidity ladder, 10^settle_rungs x the engine's
-                force tolerance (>= 1)
+                force tolerance (>= 2: the test compares two rungs)
     settle_margin  residue margin of the settled-rigidity test (>= 0, module docstring)
     """
 
@@ -129,8 +134,9 @@ class Protocol:
         check_range("psi_tol", float(self.psi_tol), 0.0)
         if self.settle is not None:
             check_range("settle", float(self.settle), 0.0, 1.0, lo_open=True, hi_open=True)
-        _integer("settle_rungs", self.settle_rungs, 1)
-        check_range("settle_margin", float(self.settle_margin), 0.0)
+        _integer("settle_rungs", self.settle_rungs, 2)
+        check_range("settle_margin", float(self.settle_margin), 0.0, hi=float("inf"),
+                    hi_open=True)
 
     def excess_strains(self) -> np.ndarray:
         """Sweep grid Dgamma: log-spaced from excess_min to excess_max (both included), about
@@ -202,17 +208,19 @@ class _Runner:
         """Shear to ``gamma`` (None: stay) and relax; retry; record a row; return (step, rigid).
         ``settle``: a trial, which may be declared rigid once its stress has settled."""
         start, start_gamma = self.engine.positions(), self.engine.gamma
-        step, settled = None, False
+        step, settled, runs = None, False, 0
         if settle and self.p.settle is not None:
-            step, settled = self._settle(gamma, direction)
+            step, settled, runs = self._settle(gamma, direction)
             gamma = None
-        runs = 1
         if not settled:
             more = self.engine.relax() if gamma is None else self.engine.step_to(gamma)
             step = more if step is None else _combined(step, more)
-            while not step.converged and runs <= self.p.retries:
+            runs += 1
+            retries = 0
+            while not step.converged and retries < self.p.retries:
                 step = _combined(step, self.engine.relax(), "relax again")
                 runs += 1
+                retries += 1
         if not step.converged:
             raise ConvergenceError(
                 f"minimization at gamma = {step.gamma:.17g} ({phase}) not converged after "
@@ -242,26 +250,32 @@ class _Runner:
             self.on_step(row)
         return step, rigid
 
-    def _settle(self, gamma: float | None, direction: int) -> tuple[StepResult, bool]:
+    def _settle(self, gamma: float | None, direction: int) -> tuple[StepResult, bool, int]:
         """The settled-rigidity ladder (module docstring) from the current state, sheared
-        to ``gamma`` first unless None: (step of the last rung, True if declared rigid)."""
+        to ``gamma`` first unless None: (step of the last rung, True if declared rigid,
+        minimizer runs). Two rungs are compared only when the force norm fell by at least
+        ``_SETTLE_DECADE`` between them (a rung already met does no work)."""
         p, comp = self.p, self.component
         residue = p.settle_margin / self.length ** (self.network.dim - 1)
-        step, previous = None, None
+        step, previous = None, None  # previous: (sigma_s, fnorm) of the last compared rung
+        runs = 0
         for k in range(p.settle_rungs, 0, -1):
             loosen = 10.0 ** k
             more = (self.engine.step_to(gamma, loosen) if step is None and gamma is not None
                     else self.engine.relax(loosen))
             step = more if step is None else _combined(step, more, f"rung {loosen:g}")
+            runs += 1
             if not more.converged:
-                return step, False
+                return step, False, runs
             sigma = step.sigma(comp)
+            if previous is not None and step.fnorm > _SETTLE_DECADE * previous[1]:
+                continue
             if (previous is not None
                     and direction * sigma >= p.threshold + residue * step.fnorm
-                    and abs(sigma - previous) <= p.settle * (abs(sigma) - p.threshold)):
-                return step, True
-            previous = sigma
-        return step, False
+                    and abs(sigma - previous[0]) <= p.settle * (abs(sigma) - p.threshold)):
+                return step, True, runs
+            previous = (sigma, step.fnorm)
+        return step, False, runs
 
     def direction(self, direction: int, excess: np.ndarray) -> tuple[CriticalStrain, np.ndarray]:
         """Bracket, bisect and sweep one direction from the current (gamma = 0) state.
@@ -438,8 +452,10 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
     bisection, sweep), gamma, gamma_c, excess = direction (gamma - gamma_c), energy,
     sigma_xx .. sigma_yz, K (sweep rows; :func:`lmpfiber.shear.differential_modulus` per
     direction), the minimizer's iterations, evaluations, fnorm, fmax, stop, converged, runs
-    (1 + retries used), rigid, psi, M1, M2, M3, step_dgamma (strain of the step that made the
-    state) and dGamma (its differential nonaffinity, NaN for the initial state).
+    (minimizer runs: 1 + retries used, plus the rungs of a settled-rigidity ladder), settled
+    (rigid by settled stress, not converged to the full tolerance), rigid, psi, M1, M2, M3,
+    step_dgamma (strain of the step that made the state) and dGamma (its differential
+    nonaffinity, NaN for the initial state).
     """
     t0 = time.perf_counter()
     runner = _Runner(engine, protocol, on_step)

@@ -85,8 +85,8 @@ class ShearEngine(Protocol):
 
 
 def check_loosen(loosen: float) -> float:
-    """Validated tolerance factor of :meth:`ShearEngine.relax` (>= 1)."""
-    return check_range("loosen", float(loosen), 1.0)
+    """Validated tolerance factor of :meth:`ShearEngine.relax` (finite, >= 1)."""
+    return check_range("loosen", float(loosen), 1.0, float("inf"), hi_open=True)
 
 
 def differential_modulus(gamma: np.ndarray, sigma: np.ndarray) -> np.ndarray:

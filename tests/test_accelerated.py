@@ -66,6 +66,19 @@ def test_settled_rigidity_agrees_with_converged_trials(network):
     assert sum(r["iterations"] for r in fast_rows) < sum(r["iterations"] for r in full_rows)
 
 
+@pytest.mark.parametrize("polish", [None, "newton"])
+def test_loosened_relaxation_restores_ftol(network, polish):
+    with LammpsShear(network, minimizer=Minimizer(polish=polish)) as sim:
+        sim.relax()
+        loose = sim.step_to(0.3, 1e5)
+        assert loose.converged and 1e-12 < loose.fnorm <= 1e-7
+        tight = sim.relax()
+        assert tight.converged and tight.fnorm <= 1e-12
+        with pytest.raises(ParameterError, match="^loosen:"):
+            sim.relax(0.1)
+        assert sim.relax().fnorm <= 1e-12
+
+
 def test_newton_result_is_lammps_own_evaluation(network):
     with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-6)) as sim:
         sim.relax()

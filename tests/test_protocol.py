@@ -124,6 +124,25 @@ def test_settled_rigidity_decides_rigid_trials_early_and_converges_floppy_ones(s
     assert eng.loosens[:7] == [1.0, 1e5, 1e4, 1e3, 1e2, 10.0, 1.0]
 
 
+def test_settled_rigidity_falls_back_to_full_relaxation_when_a_rung_fails(small):
+    gc, kc = 0.05, 0.1
+    full = critical_strain(Analytic(small, gc, kc), Protocol(bisections=5, excess_min=1e-3))
+    rows = []
+    # step_to 6 is the first rigid bracketing trial (0.06): its first rung does not converge
+    fast = critical_strain(Analytic(small, gc, kc, unconverged={6: 1}),
+                           Protocol(bisections=5, excess_min=1e-3, settle=0.25),
+                           on_step=rows.append)
+    assert (fast.gamma_lo, fast.gamma_hi) == (full.gamma_lo, full.gamma_hi)
+    first_rigid = next(r for r in rows if r["rigid"])
+    assert first_rigid["gamma"] == pytest.approx(0.06)
+    assert not first_rigid["settled"] and first_rigid["converged"]
+    assert first_rigid["runs"] == 2  # the failed rung, then the full relaxation
+    settled = [r for r in rows if r["settled"]]
+    assert settled and all(r["runs"] == 2 for r in settled)  # rungs 1e5 and 1e4
+    assert fast.minimizations == sum(r["runs"] for r in rows if r["phase"] != "initial"
+                                     and r["phase"] != "sweep")
+
+
 def test_settled_rigidity_is_not_fooled_by_a_stuck_residue(small):
     """A residue that does not change between rungs passes the settle test; the margin on
     the rung's force norm (and the sign of the shear) keeps it from being taken as rigid."""
@@ -179,7 +198,9 @@ def test_rigid_at_zero_and_never_rigid_are_errors(small):
     ({"gamma_max": 0.001}, "gamma_max"), ({"retries": -1}, "retries"),
     ({"excess_min": 0.0}, "excess_min"), ({"excess_max": 1e-7}, "excess_max"),
     ({"per_decade": 0}, "per_decade"), ({"psi_tol": -0.1}, "psi_tol"),
-    ({"bisections": 5, "excess_min": 1e-4}, "excess_min")])
+    ({"bisections": 5, "excess_min": 1e-4}, "excess_min"), ({"settle": 1.0}, "settle"),
+    ({"settle": 0.0}, "settle"), ({"settle_rungs": 1}, "settle_rungs"),
+    ({"settle_margin": float("inf")}, "settle_margin"), ({"settle_margin": -1}, "settle_margin")])
 def test_protocol_validation(kwargs, name):
     with pytest.raises(ParameterError, match=f"^{name}:"):
         Protocol(**kwargs)

@@ -205,6 +205,18 @@ def test_relax_prestressed_network(dim):
     assert result.iterations > 0 and result.evaluations >= result.iterations
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_loosened_relaxation_stops_at_the_loosened_tolerance(dim):
+    engine = ReferenceShear(random_network(dim), mu=1.7)
+    loose = engine.step_to(0.03, loosen=1e6)
+    assert loose.converged and 1e-12 <= loose.fmax < 1e-6
+    tight = engine.relax()  # the engine's own tolerance again
+    assert tight.converged and tight.fmax < 1e-12
+    for bad in (0.5, float("inf")):
+        with pytest.raises(ParameterError, match="^loosen:"):
+            engine.relax(bad)
+
+
 def test_floppy_network_relaxes_to_zero_energy():
     net = diluted_lattice(8, 0.5, seed=3)
     assert net.z < 3.5
