@@ -26,6 +26,21 @@ def _positive_float(name: str):
     return parse
 
 
+#: ``--settle`` default of critical and sample (the library's Protocol default is off).
+CLI_SETTLE = 0.25
+
+
+def _settle(text: str) -> float | None:
+    """--settle: 'off' / 'none', or a number (checked by Protocol)."""
+    if text.lower() in ("off", "none"):
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--settle must be a number or 'off', got {text!r}"
+                                         ) from None
+
+
 def _add_minimizer(p: argparse.ArgumentParser, polish: str | None = None) -> None:
     """Minimizer options; ``polish`` is the default of --polish (None: the Minimizer's)."""
     from .lammps.settings import MIN_STYLES, POLISH_STYLES, Minimizer
@@ -156,10 +171,10 @@ def _add_protocol(p: argparse.ArgumentParser) -> None:
     p.add_argument("--per-decade", type=int, default=d.per_decade,
                    help=f"sweep points per decade (default {d.per_decade}); K_c comes from "
                         "the first two")
-    p.add_argument("--settle", type=_positive_float("--settle"), default=d.settle,
+    p.add_argument("--settle", type=_settle, default=CLI_SETTLE,
                    help="declare a bracketing/bisection trial rigid once its stress has "
-                        "settled (factor in (0, 1), e.g. 0.25; default off: every trial "
-                        "converges; see lmpfiber.protocol)")
+                        f"settled, factor in (0, 1) (default {CLI_SETTLE:g}, measured faster "
+                        "at equal gamma_c, see README); 'off': every trial converges")
 
 
 def _protocol(args):

@@ -43,6 +43,10 @@ def test_critical_prints_one_json_object(data, capsys):
     assert main(["critical", str(data), *FAST, "--negative"]) == 0
     neg = json.loads(capsys.readouterr().out)
     assert neg["direction"] == -1 and neg["gamma_c"] < 0
+    # settled rigidity is the command-line default; 'off' converges every trial
+    assert main(["critical", str(data), *FAST, "--min", "fire", "--settle", "off"]) == 0
+    full = json.loads(capsys.readouterr().out)
+    assert full["gamma_c"] == pytest.approx(out["gamma_c"], rel=1e-6)
 
 
 def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys):
@@ -114,6 +118,7 @@ def test_bending_sample_record_and_figure(tmp_path, capsys):
     (["critical", "{data}", "--bisections", "0"], "bisections"),
     (["critical", "{data}", "--threshold", "-1e-9"], "--threshold"),
     (["critical", "{data}", "--settle", "1.5"], "settle: must be in (0, 1)"),
+    (["critical", "{data}", "--settle", "fast"], "--settle must be a number or 'off'"),
     (["critical", "{data}", "--dgamma", "0.5", "--gamma-max", "0.1"], "gamma_max"),
     (["critical", "{missing}"], "missing.data"),
     (["sample", "triangular", "--W", "7", "--z", "3.3", "--seed", "1", "-o", "{out}"], "W"),
