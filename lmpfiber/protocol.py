@@ -12,12 +12,12 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   the defaults and K_c ~ 0.01).
 * **Settled rigidity** (``settle``, bracketing and bisection trials only). Near gamma_c a rigid
   state takes ~1e6 FIRE iterations to converge, nearly all of them spent after its stress has
-  settled (soft, prestress-stabilized modes creeping; W = 50: sigma_xy within 2e-3 of its
+  settled (a slow descent across a nearly flat saddle plateau; W = 50: sigma_xy within 2e-3 of its
   converged value at force 2-norm 1e-8 after 10 % of the iterations). A trial is therefore
   relaxed along a ladder of tolerances 10^k x the engine's (k = ``settle_rungs`` .. 1) and
   declared rigid as soon as, at a converged rung with force norm f, sigma_s has the sign of
   the shear, s sigma_s >= threshold + ``settle_margin`` f / l^(dim-1) (l the mean rest length;
-  f the engine's force norm: the 2-norm for LAMMPS, the largest component for the reference;
+  f the force 2-norm of the rung's state (``StepResult.fnorm``, for every engine);
   the margin 1000 because an unfinished state near gamma_c can carry ~30 f / l^(dim-1) that a
   full relaxation removes: scipy reference, W = 6, sigma 2e-7 at max force 6e-9, floppy once
   converged; with margin 10 that trial was taken for rigid), and the last decade of force
