@@ -1,7 +1,7 @@
 """Wall time of the per-sample protocol (lmpfiber sample) and its split, for several sizes.
 
     python benchmarks/protocol_cost.py --W 20 50 100 --seed 1 [--z 3.3] [--min fire]
-        [--polish newton] [--settle 0.25]
+        [--polish newton] [--settle 0.25] [--newton-maxiter 200]
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
@@ -28,9 +28,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--min", dest="style", default="fire")
     ap.add_argument("--polish", default="newton", help="Minimizer.polish ('none': off)")
     ap.add_argument("--settle", type=float, default=None, help="Protocol.settle (default off)")
+    ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
     args = ap.parse_args(argv)
     protocol = Protocol(settle=args.settle)
-    minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish)
+    minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
+                          newton_maxiter=args.newton_maxiter)
     print(f"protocol: {protocol}; minimizer: {minimizer}; z = {args.z}, seed = {args.seed}\n")
     print("| W | nodes | bonds | wall (s) | CPU (s) | bracketing (s) | bisection (s) | sweep (s) | "
           "minimizations | iterations | gamma_c (+/-) | K_c (+/-) |")

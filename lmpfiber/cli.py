@@ -60,6 +60,8 @@ def _add_minimizer(p: argparse.ArgumentParser, polish: str | None = None) -> Non
     p.add_argument("--newton-ftol", type=_positive_float("--newton-ftol"),
                    default=d.newton_ftol,
                    help=f"force 2-norm where --polish newton hands over (default {d.newton_ftol:g})")
+    p.add_argument("--newton-maxiter", type=int, default=d.newton_maxiter,
+                   help=f"iteration cap of each Newton attempt (default {d.newton_maxiter})")
     p.add_argument("--mu", type=_positive_float("--mu"), default=1.0,
                    help="bond stretching modulus mu (default 1)")
 
@@ -68,7 +70,7 @@ def _minimizer(args):
     from .lammps.settings import Minimizer
     return Minimizer(style=args.style, ftol=args.ftol, etol=args.etol, maxiter=args.maxiter,
                      dt=args.dt, polish=None if args.polish == "none" else args.polish,
-                     newton_ftol=args.newton_ftol)
+                     newton_ftol=args.newton_ftol, newton_maxiter=args.newton_maxiter)
 
 
 #: Model options: argparse dest -> (generator keyword, models taking it).

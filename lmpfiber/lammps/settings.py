@@ -35,7 +35,8 @@ class Minimizer:
              refuses kappa > 0).
     newton_ftol     force 2-norm (force units) of the first rung, where ``style`` first hands
                     over to Newton
-    newton_maxiter  iteration cap of each Newton attempt
+    newton_maxiter  iteration cap of each Newton attempt (200: near gamma_c at W = 50 the
+                    attempts need 20-200 iterations; 20 left FIRE stalling for 1e6 iterations)
     """
 
     style: str = "fire"
@@ -47,7 +48,7 @@ class Minimizer:
     dt: float | None = None
     polish: str | None = "fire"
     newton_ftol: float = 1e-7
-    newton_maxiter: int = 20
+    newton_maxiter: int = 200
 
     def __post_init__(self):
         if self.style not in MIN_STYLES:
