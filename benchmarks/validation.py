@@ -42,16 +42,18 @@ def one(W: int, seed: int, settle: float | None) -> dict:
     with LammpsShear(net, minimizer=minimizer) as sim:
         result = critical_strain(sim, protocol)
     return {"W": W, "seed": seed, "z": net.z, "rho": float(net.rest_lengths.sum() / net.box.volume),
-            "settle": settle, "cpu_seconds": time.process_time() - c0, **result.as_dict()}
+            "settle": settle, "newton_maxiter": minimizer.newton_maxiter,
+            "cpu_seconds": time.process_time() - c0, **result.as_dict()}
 
 
 def table(W: int) -> str:
     rows = [json.loads(p.read_text()) for p in sorted(STORE.glob(f"W{W}_seed*.json"))]
     rows.sort(key=lambda r: r["seed"])
-    lines = ["| seed | settle | gamma_c | bracket width | K_c | K_c / rho | iterations | CPU (min) |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| seed | settle | Newton cap | gamma_c | bracket width | K_c | K_c / rho | iterations "
+             "| CPU (min) |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['seed']} | {r['settle']} | {r['gamma_c']:.9f} | {r['width']:.1e} | "
+        lines.append(f"| {r['seed']} | {r['settle']} | {r['newton_maxiter']} | "
+                     f"{r['gamma_c']:.9f} | {r['width']:.1e} | "
                      f"{r['K_c']:.5f} | {r['K_c'] / r['rho']:.5f} | {r['iterations']} | "
                      f"{r['cpu_seconds'] / 60:.1f} |")
     if len(rows) >= 2:
