@@ -232,6 +232,8 @@ def main() -> None:
             "max over the bracketing steps with sigma_xy > 1e-8 (sigma_xz in 3D; for settle the "
             "rigid bracketing step is a settled trial, its sigma within the settle bound). "
             "Reference ftol raised above the network's force round-off floor (Mikado). "
+            "Runs cached before session 3's Newton cap change used 20-iteration Newton "
+            "attempts (newton, settle rows); delete the cache entries to redo them. "
             "Wall times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
     (RESULTS / "accuracy_vs_cost.md").write_text(text)
