@@ -93,6 +93,7 @@ def run(net, name: str, protocol: Protocol) -> dict:
     return {"name": name, "gamma_c": r.gamma_c, "K_c": r.K_c, "seconds": seconds,
             "evaluations": int(sum(row["evaluations"] for row in rows)),
             "iterations": int(sum(row["iterations"] for row in rows)),
+            "newton_maxiter": minimizer(name).newton_maxiter,
             "bracket": bracket}
 
 
