@@ -216,11 +216,11 @@ class _Runner:
             more = self.engine.relax() if gamma is None else self.engine.step_to(gamma)
             step = more if step is None else _combined(step, more)
             runs += 1
-            retries = 0
-            while not step.converged and retries < self.p.retries:
+            for _ in range(self.p.retries):
+                if step.converged:
+                    break
                 step = _combined(step, self.engine.relax(), "relax again")
                 runs += 1
-                retries += 1
         if not step.converged:
             raise ConvergenceError(
                 f"minimization at gamma = {step.gamma:.17g} ({phase}) not converged after "
@@ -256,7 +256,7 @@ class _Runner:
         minimizer runs). Two rungs are compared only when the force norm fell by at least
         ``_SETTLE_DECADE`` between them (a rung already met does no work)."""
         p, comp = self.p, self.component
-        residue = p.settle_margin / self.length ** (self.network.dim - 1)
+        margin = p.settle_margin / self.length ** (self.network.dim - 1)
         step, previous = None, None  # previous: (sigma_s, fnorm) of the last compared rung
         runs = 0
         for k in range(p.settle_rungs, 0, -1):
@@ -268,12 +268,12 @@ class _Runner:
             if not more.converged:
                 return step, False, runs
             sigma = step.sigma(comp)
-            if previous is not None and step.fnorm > _SETTLE_DECADE * previous[1]:
-                continue
-            if (previous is not None
-                    and direction * sigma >= p.threshold + residue * step.fnorm
-                    and abs(sigma - previous[0]) <= p.settle * (abs(sigma) - p.threshold)):
-                return step, True, runs
+            if previous is not None:
+                if step.fnorm > _SETTLE_DECADE * previous[1]:
+                    continue
+                if (direction * sigma >= p.threshold + margin * step.fnorm
+                        and abs(sigma - previous[0]) <= p.settle * (abs(sigma) - p.threshold)):
+                    return step, True, runs
             previous = (sigma, step.fnorm)
         return step, False, runs
 
