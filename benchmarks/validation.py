@@ -41,7 +41,7 @@ def one(W: int, seed: int, settle: float | None) -> dict:
     c0 = time.process_time()
     with LammpsShear(net, minimizer=minimizer) as sim:
         result = critical_strain(sim, protocol)
-    return {"W": W, "seed": seed, "z": net.z, "rho": float(net.rest_lengths.sum() / net.box.volume),
+    return {"W": W, "seed": seed, "z": net.z, "rho": net.length_density,
             "settle": settle, "newton_maxiter": minimizer.newton_maxiter,
             "cpu_seconds": time.process_time() - c0, **result.as_dict()}
 

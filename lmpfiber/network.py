@@ -190,6 +190,12 @@ class Network:
         deg = self.degree()
         return crosslink_connectivity(self.n_bonds, int((deg > 0).sum()), int((deg == 2).sum()))
 
+    @property
+    def length_density(self) -> float:
+        """rho = sum of rest lengths / box volume (length^(1-dim)), the normalization of K_c
+        in the paper's Fig. 7b."""
+        return float(self.rest_lengths.sum() / self.box.volume)
+
     # -- geometry ----------------------------------------------------------------------------
     def bond_vectors(self, positions: np.ndarray | None = None, box: Box | None = None) -> np.ndarray:
         """Minimum-image vectors r_j - r_i of all bonds, shape (Nb, dim)."""

@@ -215,3 +215,9 @@ def test_triangular_keeps_degree_two_nodes():
     # the lattice z convention counts every node: dilution leaves straight-through nodes as they are
     net = triangular(W=12, z=3.3, seed=1)
     assert merge_collinear(net).n_nodes < net.n_nodes
+
+
+def test_length_density_of_the_full_triangular_lattice():
+    # 3 unit bonds per node, sqrt(3)/2 area per node: rho = 2 sqrt(3)
+    net = triangular(W=8, seed=0, cut=False)
+    assert net.length_density == pytest.approx(2 * np.sqrt(3), rel=1e-12)

@@ -37,7 +37,7 @@ def _critical(W: int, seed: int) -> tuple[float, float, float, str]:
     from lmpfiber.protocol import Protocol, critical_strain
 
     net = triangular(W=W, z=3.3, seed=seed)
-    rho = net.rest_lengths.sum() / net.box.volume
+    rho = net.length_density
     c0 = time.process_time()
     with LammpsShear(net, minimizer=Minimizer(polish="newton")) as sim:
         r = critical_strain(sim, Protocol(settle=SETTLE[W]))
