@@ -1,12 +1,14 @@
 """Wall time of the per-sample protocol (lmpfiber sample) and its split, for several sizes.
 
     python benchmarks/protocol_cost.py --W 20 50 100 --seed 1 [--z 3.3] [--min fire]
-        [--polish newton] [--settle 0.25] [--newton-maxiter 200]
+        [--polish newton] [--settle 0.25] [--newton-maxiter 200] [--log]
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
 split is wall time; CPU is the process time of the whole sample (LAMMPS runs in-process, one
-MPI rank), the better measure on a shared machine.
+MPI rank), the better measure on a shared machine. ``--log`` prints one line per relaxed
+state to stderr (CPU seconds so far, phase, gamma, sigma_xy, rigid/settled, iterations), to see
+where a long run spends its time.
 """
 
 from __future__ import annotations
@@ -20,6 +22,15 @@ from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import PHASES, Protocol, run_sample
 
 
+def _logger(c0: float):
+    def log(row: dict) -> None:
+        print(f"{time.process_time() - c0:9.1f} s {row['direction']:+d} {row['phase']:10s} "
+              f"gamma {row['gamma']:.10f} sigma_xy {row['sigma_xy']:+.3e} rigid {row['rigid']:d} "
+              f"settled {row['settled']:d} runs {row['runs']} iterations {row['iterations']}",
+              file=sys.stderr, flush=True)
+    return log
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--W", type=int, nargs="+", default=[20, 50, 100])
@@ -29,6 +40,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--polish", default="newton", help="Minimizer.polish ('none': off)")
     ap.add_argument("--settle", type=float, default=None, help="Protocol.settle (default off)")
     ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
+    ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
     args = ap.parse_args(argv)
     protocol = Protocol(settle=args.settle)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
@@ -41,7 +53,7 @@ def main(argv: list[str] | None = None) -> None:
         net = triangular(W=W, z=args.z, seed=args.seed)
         t0, c0 = time.perf_counter(), time.process_time()
         with LammpsShear(net, minimizer=minimizer) as sim:
-            run = run_sample(sim, protocol)
+            run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None)
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         split = [sum(c.seconds[p] for c in run.critical.values()) for p in PHASES]
         t = run.table

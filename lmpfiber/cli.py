@@ -49,7 +49,8 @@ def _add_minimizer(p: argparse.ArgumentParser, polish: str | None = None) -> Non
     p.add_argument("--min", dest="style", default=d.style, choices=MIN_STYLES,
                    help=f"minimizer (default {d.style})")
     p.add_argument("--ftol", type=_positive_float("--ftol"), default=d.ftol,
-                   help=f"force 2-norm tolerance (default {d.ftol:g})")
+                   help="force 2-norm tolerance (default: 1e-12, or 4 x the network's "
+                        "force round-off floor if larger)")
     p.add_argument("--etol", type=float, default=d.etol, help="energy tolerance (default 0: off)")
     p.add_argument("--maxiter", type=int, default=d.maxiter, help="iterations per step cap")
     p.add_argument("--dt", type=_positive_float("--dt"), default=None,
@@ -60,8 +61,14 @@ def _add_minimizer(p: argparse.ArgumentParser, polish: str | None = None) -> Non
     p.add_argument("--newton-ftol", type=_positive_float("--newton-ftol"),
                    default=d.newton_ftol,
                    help=f"force 2-norm where --polish newton hands over (default {d.newton_ftol:g})")
+    p.add_argument("--newton-first", type=int, default=d.newton_first,
+                   help=f"iteration cap of the first Newton attempt of a relaxation, tripled "
+                        f"after each failed one (default {d.newton_first})")
     p.add_argument("--newton-maxiter", type=int, default=d.newton_maxiter,
-                   help=f"iteration cap of each Newton attempt (default {d.newton_maxiter})")
+                   help=f"iteration cap of the later Newton attempts (default {d.newton_maxiter})")
+    p.add_argument("--newton-after", type=int, default=d.newton_after,
+                   help="--min iterations between Newton attempts at the last rung, tripled "
+                        f"after each failed one (default {d.newton_after})")
     p.add_argument("--mu", type=_positive_float("--mu"), default=1.0,
                    help="bond stretching modulus mu (default 1)")
 
@@ -70,7 +77,8 @@ def _minimizer(args):
     from .lammps.settings import Minimizer
     return Minimizer(style=args.style, ftol=args.ftol, etol=args.etol, maxiter=args.maxiter,
                      dt=args.dt, polish=None if args.polish == "none" else args.polish,
-                     newton_ftol=args.newton_ftol, newton_maxiter=args.newton_maxiter)
+                     newton_ftol=args.newton_ftol, newton_first=args.newton_first,
+                     newton_maxiter=args.newton_maxiter, newton_after=args.newton_after)
 
 
 #: Model options: argparse dest -> (generator keyword, models taking it).
@@ -244,6 +252,7 @@ def cmd_sample(args) -> None:
                                                    kappa=args.kappa))
             engine["bending_minimizer"] = asdict(bend_min)
         sim = stack.enter_context(LammpsShear(net, minimizer=minimizer, mu=args.mu))
+        engine["ftol"] = sim.ftol  # the tolerance used (minimizer ftol None: the default)
         args.output.mkdir(parents=True, exist_ok=True)
         run = run_bending_sample(sim, bend, protocol, on_step=show) if bending \
             else run_sample(sim, protocol, on_step=show)

@@ -90,3 +90,20 @@ def force_floor(network: Network, mu: float = MU) -> float:
     stiffness = mu / np.asarray(network.rest_lengths, dtype=float)
     scale = float(np.finfo(float).eps) * max(network.box.lengths)
     return FORCE_FLOOR_FACTOR * scale * float(np.sqrt(np.sum(stiffness ** 2)))
+
+
+#: Default force tolerance (force 2-norm, force units) of a relaxation ...
+FTOL = 1e-12
+#: ... raised to this multiple of :func:`force_floor` where the floor comes close to it.
+FTOL_FLOOR_MARGIN = 4.0
+
+
+def default_ftol(network: Network, mu: float = MU) -> float:
+    """Default ``ftol``: max(1e-12, 4 x :func:`force_floor`). 1e-12 keeps the residual stress
+    of floppy states ~1e-13, far below the rigidity threshold; it is met by FIRE up to
+    triangular W ~ 55, above which the round-off floor of the force 2-norm approaches it
+    (W = 100: floor 8.1e-13) and minimizations near the floor stall (the Newton polish's
+    trust region collapses there), so the tolerance follows the floor: W = 100: 3.2e-12,
+    W = 200: 1.3e-11."""
+    return max(FTOL, FTOL_FLOOR_MARGIN * force_floor(network, mu))
+

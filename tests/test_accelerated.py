@@ -4,6 +4,7 @@ the settled-rigidity protocol (``Protocol(settle=...)``) against converging ever
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -79,6 +80,26 @@ def test_loosened_relaxation_restores_ftol(network, polish):
         assert sim.relax().fnorm <= 1e-12
 
 
+def test_newton_ladder_escalates(network):
+    """Each failed Newton attempt triples the next one's iteration cap (up to newton_maxiter)
+    and, at the last rung, the FIRE iterations before it (newton_after, 3x, 9x, ...)."""
+    def relaxed(**kwargs):
+        with LammpsShear(network, minimizer=Minimizer(polish="newton", **kwargs)) as sim:
+            sim.relax()
+            return sim.step_to(0.3)
+
+    step = relaxed(newton_ftol=1e-5, newton_first=1, newton_maxiter=9)
+    caps = [int(n) for n in re.findall(r"newton \((\d+) it\)", step.stop)]
+    assert step.converged and step.fnorm <= 1e-12
+    assert caps[:2] == [1, 3] and max(caps) <= 9 and len(caps) >= 3
+    step = relaxed(newton_ftol=1e-12, newton_first=1, newton_maxiter=1, newton_after=30)
+    fire = [run for run in step.stop.split("; ") if run.startswith("fire")]
+    n = len(fire) - 1  # FIRE runs cut by their budget of 30 * 3^k iterations
+    assert step.converged and n >= 2
+    assert fire[:n] == ["fire to 1e-12: max iterations"] * n
+    assert step.iterations > 30 * (3 ** n - 1) // 2 + n
+
+
 def test_newton_result_is_lammps_own_evaluation(network):
     with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-6)) as sim:
         sim.relax()
@@ -102,7 +123,9 @@ def test_newton_refuses_bending(network):
 @pytest.mark.parametrize("kwargs, name", [({"polish": "lm"}, "polish"),
                                           ({"newton_ftol": 0.0}, "newton_ftol"),
                                           ({"newton_maxiter": 0}, "newton_maxiter"),
-                                          ({"newton_maxiter": 2.5}, "newton_maxiter")])
+                                          ({"newton_maxiter": 2.5}, "newton_maxiter"),
+                                          ({"newton_first": 0}, "newton_first"),
+                                          ({"newton_first": 1.5}, "newton_first")])
 def test_bad_newton_settings(kwargs, name):
     with pytest.raises(ParameterError, match=name):
         Minimizer(**kwargs)

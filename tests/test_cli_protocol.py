@@ -89,6 +89,7 @@ def test_bending_sample_record_and_figure(tmp_path, capsys):
     for d in ("+1", "-1"):  # the gamma_c of the central-force sample, bit for bit
         assert meta["critical"][d]["gamma_c"] == central.metadata["critical"][d]["gamma_c"]
     assert meta["engine"]["minimizer"]["polish"] == "newton"
+    assert meta["engine"]["ftol"] == 1e-12 and meta["engine"]["minimizer"]["ftol"] is None
     assert meta["engine"]["bending_minimizer"]["polish"] == "fire"
     t = rec.table
     assert t["converged"].all() and list(t["phase"]).count("initial") == 1

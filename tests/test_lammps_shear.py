@@ -115,6 +115,19 @@ def test_minimizer_validation(kwargs, name):
         Minimizer(**kwargs)
 
 
+def test_default_tolerance_follows_the_force_floor(diluted12):
+    """ftol None: 1e-12 while 4 x the round-off floor is below it (W = 12), else 4 x the floor
+    (triangular W = 100: floor 8.1e-13); an explicit ftol is used as given."""
+    from lmpfiber.conventions import default_ftol, force_floor
+    from lmpfiber.generators import triangular
+    big = triangular(W=100, z=3.3, seed=1)
+    assert Minimizer().tolerance(diluted12) == default_ftol(diluted12) == 1e-12
+    assert Minimizer().tolerance(big) == pytest.approx(4 * force_floor(big), rel=1e-12)
+    assert 3e-12 < Minimizer().tolerance(big) < 3.5e-12
+    assert Minimizer(ftol=1e-10).tolerance(big) == 1e-10
+    assert Minimizer().tolerance(big, mu=2.0) == pytest.approx(8 * force_floor(big), rel=1e-12)
+
+
 def test_parse_minimize_log():
     text = """  Stopping criterion = force tolerance
   Energy initial, next-to-last, final =

@@ -14,7 +14,7 @@ from lmpfiber.conventions import force_floor
 from lmpfiber.errors import ParameterError
 from lmpfiber.generators import MODELS, dilute, generate, merge_collinear, mikado
 from lmpfiber.generators.mikado import _crossings
-from lmpfiber.lammps import LammpsShear
+from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.reference import ReferenceShear
 from lmpfiber.shear import strain_grid, sweep
 
@@ -185,18 +185,22 @@ def test_min_segment_merges_short_bonds():
 
 
 def test_force_floor_of_short_bonds():
-    """0.3 eps L sqrt(sum (mu/l0)^2): above the default ftol 1e-12 for W = 30 (l0_min 4.5e-4,
-    where FIRE stalls, benchmarks/results/short_bonds.md), below it with min_segment = 0.05."""
+    """0.3 eps L sqrt(sum (mu/l0)^2): above ftol 1e-12 for W = 30 (l0_min 4.5e-4, where FIRE
+    stalls, benchmarks/results/short_bonds.md), below it with min_segment = 0.05. An explicit
+    ftol below the floor warns; the default tolerance follows the floor."""
     short = mikado(W=30, seed=0, z=3.3)
     assert force_floor(short) == pytest.approx(
         0.3 * np.finfo(float).eps * 30 * np.sqrt(np.sum(short.rest_lengths ** -2.0)), rel=1e-12)
     merged = mikado(W=30, seed=0, z=3.3, min_segment=0.05)
     assert force_floor(short) > 5e-12 > 1e-12 > 3 * force_floor(merged)
     with pytest.warns(RuntimeWarning, match=r"^ftol = 1e-12 is below the force round-off floor"):
-        LammpsShear(short).close()
+        LammpsShear(short, minimizer=Minimizer(ftol=1e-12)).close()
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
-        LammpsShear(merged).close()
+        for net, ftol in ((merged, 1e-12), (short, 4 * force_floor(short))):
+            sim = LammpsShear(net)
+            assert sim.ftol == pytest.approx(ftol, rel=1e-12)
+            sim.close()
 
 
 @pytest.mark.parametrize("kwargs, name", [

@@ -285,3 +285,30 @@ def test_newton_polish_leaves_a_saddle():
     x, _, _, stop = polish(net, pos)
     assert stop == "max force < gtol"
     assert energy(x.reshape(pos.shape), *args_of(net)) < 1e-20
+
+
+def test_shifted_hessian_inertia_and_solve():
+    """H + s I factored in the reused fill-reducing order: None exactly when it is not positive
+    definite; the solve matches a dense one; the smallest positive definite shift is floor 8^k."""
+    from lmpfiber.reference.engine import _ShiftedHessian
+    n = 8  # a straight chain compressed by 10 %: a saddle (as above)
+    pos = np.stack([np.arange(n, dtype=float), np.zeros(n)], 1)
+    net = Network(pos, Box((float(n), float(n))), np.stack([np.arange(n), (np.arange(n) + 1) % n], 1),
+                  np.full(n, 1.1))
+    h = hessian(pos, *args_of(net))
+    dense = h.toarray()
+    lowest = np.linalg.eigvalsh(dense).min()
+    assert lowest < -0.05
+    shifted = _ShiftedHessian(h, 1e-6)
+    order = shifted.order
+    assert sorted(order) == list(range(h.shape[0]))
+    assert shifted.factor(-lowest * 0.99) is None
+    solve = shifted.factor(-lowest * 1.01)
+    b = np.random.default_rng(1).standard_normal(h.shape[0])
+    exact = np.linalg.solve(dense + (-lowest * 1.01) * np.eye(len(b)), b)
+    np.testing.assert_allclose(solve(b), exact, rtol=1e-8, atol=1e-10 * np.abs(exact).max())
+    shift, _ = shifted.positive_definite()
+    k = np.log(shift / 1e-6) / np.log(8.0)
+    assert k == pytest.approx(round(k)) and shift > -lowest >= shift / 8
+    again = _ShiftedHessian(2 * h, 1e-6, order)  # reused order, same pattern
+    assert again.order is order and again.factor(-2 * lowest * 1.01) is not None

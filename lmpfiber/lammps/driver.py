@@ -86,8 +86,9 @@ class LammpsShear:
         write_data(network, data, mu=mu, kappa=kappa)
         l0 = network.rest_lengths
         floor = force_floor(network, mu)
-        if minimizer.ftol < floor:
-            warnings.warn(f"ftol = {minimizer.ftol:g} is below the force round-off floor "
+        self.ftol = minimizer.tolerance(network, mu)
+        if self.ftol < floor:
+            warnings.warn(f"ftol = {self.ftol:g} is below the force round-off floor "
                           f"~{floor:.1g} of this network (conventions.force_floor): minimizations "
                           "will stall at their iteration cap; raise ftol or lengthen the "
                           "shortest bonds (mikado: min_segment)", RuntimeWarning, stacklevel=2)
@@ -98,7 +99,7 @@ class LammpsShear:
         self._set(templates=template_dir(), data=data, dim=network.dim, bending=int(kappa > 0),
                   comm_cutoff=self.comm_cutoff,
                   dt=minimizer.timestep(float(l0.min()), mu), line=minimizer.line,
-                  etol=minimizer.etol, ftol=minimizer.ftol, maxiter=minimizer.maxiter,
+                  etol=minimizer.etol, ftol=self.ftol, maxiter=minimizer.maxiter,
                   maxeval=minimizer.maxeval, min_style=minimizer.style, gamma=0.0)
         self._run("setup")
         self._tilt0 = float(self._lmp.extract_variable("tilt0"))
@@ -122,8 +123,8 @@ class LammpsShear:
         """Relax at the current box (deck ``relax``) to ``loosen`` x ftol, polish if asked,
         read results."""
         m = self.minimizer
-        ftol = m.ftol * check_loosen(loosen)
-        if ftol != m.ftol:
+        ftol = self.ftol * check_loosen(loosen)
+        if ftol != self.ftol:
             self._set(ftol=ftol)
         try:
             if m.polish == "newton":
@@ -134,8 +135,8 @@ class LammpsShear:
                 if not self._converged(info, ftol) and m.polish and m.polish != m.style:
                     info = self._continue(info, m.polish)
         finally:
-            if ftol != m.ftol:
-                self._set(ftol=m.ftol)
+            if ftol != self.ftol:
+                self._set(ftol=self.ftol)
         longest = float(self.network.bond_lengths(self.positions(), self.box).max())
         if longest >= self.comm_cutoff:
             raise LammpsError(f"a bond stretched to {longest:.6g}, beyond comm_cutoff = "
@@ -160,16 +161,14 @@ class LammpsShear:
         more["evaluations"] += info["evaluations"]
         return more
 
-    def _newton(self, counts: dict, stops: list[str], ftol: float) -> dict:
-        """One attempt of the reference Newton (at most newton_maxiter iterations) from the
+    def _newton(self, counts: dict, stops: list[str], ftol: float, maxiter: int) -> dict:
+        """One attempt of the reference Newton (at most ``maxiter`` iterations) from the
         current LAMMPS positions towards ``ftol``, then the LAMMPS re-evaluation; summary with
         ``counts`` (iterations, evaluations so far) added."""
         from ..reference.engine import polish_bonds
-        m = self.minimizer
         # the 2-norm target sits below ftol by the round-off gap between numpy and LAMMPS
         x, iters, evals, stop = polish_bonds(self.network, self.positions(), self.box,
-                                             mu=self.mu, ftol=0.5 * ftol,
-                                             maxiter=m.newton_maxiter)
+                                             mu=self.mu, ftol=0.5 * ftol, maxiter=maxiter)
         self._scatter(x)
         self._run("evaluate")
         stops.append(f"newton ({iters} it): {stop}")
@@ -179,31 +178,42 @@ class LammpsShear:
                 "fmax": float(self._lmp.get_thermo("fmax"))}
 
     def _newton_minimize(self, ftol: float) -> dict:
-        """Tolerance ladder: ``style`` to newton_ftol, then Newton (:meth:`_newton`); while
-        LAMMPS still finds the force 2-norm above ``ftol``, ``style`` continues from the Newton
-        result to a 10x tighter rung and Newton tries again. The last rung is ``ftol`` itself
-        (``style`` alone)."""
+        """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes to a
+        rung (newton_ftol first, then 10x tighter each time, ending at ``ftol``) and Newton
+        tries to finish from each rung; at the last rung ``style`` runs newton_after
+        iterations between attempts, until maxiter iterations are spent or ``style`` stops
+        for another reason. Each failed attempt triples the next one's iteration cap
+        (newton_first, ... up to newton_maxiter) and the last rung's ``style`` iterations
+        before it. A failed attempt is not wasted: near gamma_c it moves the state along the
+        flat valley that ``style`` crawls through, so the attempts from rungs already met
+        act as one longer Newton run."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
         rung = max(ftol, m.newton_ftol)
+        failed = 0
         while True:
-            self._set(ftol=rung)
+            last = rung <= ftol
+            left = m.maxiter - info["iterations"]
+            self._set(ftol=rung, maxiter=min(left, m.newton_after * 3 ** failed) if last else left)
             try:
                 self._run("relax")
             finally:
-                self._set(ftol=ftol)
+                self._set(ftol=ftol, maxiter=m.maxiter)
             more = self._minimize_summary()
             stops.append(f"{m.style} to {rung:g}: {more['stop']}")
             more["iterations"] += info["iterations"]
             more["evaluations"] += info["evaluations"]
             info = more
-            if info["fnorm"] <= ftol or rung <= ftol:
+            if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
+                    or (last and not info["stop"].startswith("max iterations"))):
                 break
-            info = self._newton(info, stops, ftol)
+            info = self._newton(info, stops, ftol, min(m.newton_first * 3 ** failed,
+                                                       m.newton_maxiter))
             if info["fnorm"] <= ftol:
                 break
-            rung = max(ftol, 0.1 * rung)
+            failed += 1
+            rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung  # exactly ftol at the end
         info["stop"] = "; ".join(stops)
         return info
 

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..conventions import MU, default_ftol
 from ..errors import ParameterError, check_range
+from ..network import Network
 
 MIN_STYLES = ("fire", "cg", "sd")
 #: ``Minimizer.polish`` choices: a LAMMPS min style, or the reference trust-region Newton.
@@ -18,7 +20,8 @@ class Minimizer:
 
     style    ``fire`` (default), ``cg`` or ``sd``
     ftol     stop when the 2-norm of the global force vector is below ftol (force units);
-             the default 1e-12 keeps the residual stress of floppy states at ~1e-13
+             None (default): :func:`lmpfiber.conventions.default_ftol` of the network,
+             1e-12 (floppy residual stress ~1e-13) or 4 x its round-off floor if larger
     etol     relative energy tolerance; 0 disables it so that only ftol decides
     maxiter  iteration cap per step; ``maxeval`` force-evaluation cap per step
     line     line search of cg/sd (``min_modify line``)
@@ -35,12 +38,20 @@ class Minimizer:
              refuses kappa > 0).
     newton_ftol     force 2-norm (force units) of the first rung, where ``style`` first hands
                     over to Newton
-    newton_maxiter  iteration cap of each Newton attempt (200: near gamma_c at W = 50 the
-                    attempts need 20-200 iterations; 20 left FIRE stalling for 1e6 iterations)
+    newton_first    iteration cap of the first Newton attempt of a minimization; each failed
+                    attempt triples the next one's, all capped by newton_maxiter. States in
+                    the quadratic basin (floppy, sweep) converge within it; near gamma_c a
+                    Newton iteration costs as much as ~300 FIRE ones (W = 100), so attempts
+                    made far from the basin stay short
+    newton_maxiter  iteration cap of the later attempts (200: near gamma_c at W = 50 the last
+                    attempt needs 20-200 iterations; 20 left FIRE stalling for 1e6 iterations)
+    newton_after    at the last rung (ftol itself), ``style`` iterations between Newton
+                    attempts: where ``style`` crawls (near-critical rigid states), Newton gets
+                    another try every newton_after iterations instead of after maxiter
     """
 
     style: str = "fire"
-    ftol: float = 1e-12
+    ftol: float | None = None
     etol: float = 0.0
     maxiter: int = 1_000_000
     maxeval: int = 10_000_000
@@ -48,7 +59,9 @@ class Minimizer:
     dt: float | None = None
     polish: str | None = "fire"
     newton_ftol: float = 1e-7
+    newton_first: int = 20
     newton_maxiter: int = 200
+    newton_after: int = 20_000
 
     def __post_init__(self):
         if self.style not in MIN_STYLES:
@@ -58,17 +71,24 @@ class Minimizer:
                                            f"{POLISH_STYLES} or None")
         if self.line not in LINE_SEARCHES:
             raise ParameterError("line", f"unknown line search {self.line!r}; choose from {LINE_SEARCHES}")
-        check_range("ftol", self.ftol, 0.0, None, lo_open=True)
+        if self.ftol is not None:
+            check_range("ftol", self.ftol, 0.0, None, lo_open=True)
         check_range("etol", self.etol, 0.0, 1.0, hi_open=True)
         check_range("maxiter", self.maxiter, 1, None)
         check_range("maxeval", self.maxeval, 1, None)
         check_range("newton_ftol", self.newton_ftol, 0.0, None, lo_open=True)
-        n = self.newton_maxiter
-        if isinstance(n, bool) or int(n) != n:
-            raise ParameterError("newton_maxiter", f"must be an integer, got {n!r}")
-        check_range("newton_maxiter", self.newton_maxiter, 1, None)
+        for name in ("newton_first", "newton_maxiter", "newton_after"):
+            n = getattr(self, name)
+            if isinstance(n, bool) or int(n) != n:
+                raise ParameterError(name, f"must be an integer, got {n!r}")
+            check_range(name, n, 1, None)
         if self.dt is not None:
             check_range("dt", self.dt, 0.0, None, lo_open=True)
+
+    def tolerance(self, network: Network, mu: float = MU) -> float:
+        """The force 2-norm tolerance used on ``network`` (force units): ``ftol``, or the
+        network's :func:`~lmpfiber.conventions.default_ftol` when ftol is None."""
+        return default_ftol(network, mu) if self.ftol is None else float(self.ftol)
 
     def timestep(self, shortest_bond: float, mu: float) -> float:
         """FIRE start timestep for a network whose shortest rest length is ``shortest_bond``."""

@@ -178,7 +178,7 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
         x, iterations, evaluations, stop = newton_polish(
             np.asarray(positions, dtype=float).ravel(), fun, hess, noise, dim=network.dim,
             gtol=float(ftol), maxiter=maxiter, shift_floor=_SHIFT_FLOOR * mu / l0_min,
-            radius=0.1 * l0_min, order=2)
+            radius=0.1 * l0_min, order_norm=2)
     return x.reshape(network.n_nodes, network.dim), iterations, evaluations, stop
 
 
@@ -191,10 +191,10 @@ def _positive_int(name: str, value: int) -> int:
 def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
                   hess: Callable[[np.ndarray], sp.spmatrix],
                   noise: Callable[[np.ndarray, float], float], *, dim: int, gtol: float,
-                  maxiter: int, shift_floor: float, radius: float, order: float = np.inf
+                  maxiter: int, shift_floor: float, radius: float, order_norm: float = np.inf
                   ) -> tuple[np.ndarray, int, int, str]:
     """Trust-region Newton minimization to ||g|| < gtol; returns (x, iterations, evaluations,
-    stop). ``order`` is the norm of the test: inf (default) the largest component, 2 the
+    stop). ``order_norm`` is the norm of the test: inf (default) the largest component, 2 the
     2-norm of the global force vector.
 
     x is flat (N*dim,); ``fun(x) -> (E, g)``, ``hess(x)`` the sparse Hessian and
@@ -207,21 +207,22 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     below -shift_floor (a saddle), the lowest eigenvector is followed downhill instead.
     """
     e, g = fun(x)
-    delta, iterations, evaluations, h = radius, 0, 1, None
+    delta, iterations, evaluations, h, order = radius, 0, 1, None, None
     while True:
-        if np.linalg.norm(g, ord=order) < gtol:
-            return x, iterations, evaluations, ("max force < gtol" if order == np.inf
-                                                else f"force {order:g}-norm < gtol")
+        if np.linalg.norm(g, ord=order_norm) < gtol:
+            return x, iterations, evaluations, ("max force < gtol" if order_norm == np.inf
+                                                else f"force {order_norm:g}-norm < gtol")
         if iterations >= maxiter:
             return x, iterations, evaluations, "max iterations"
         if delta < _RADIUS_MIN * radius:
             return x, iterations, evaluations, "trust region collapsed"
         iterations += 1
         if h is None:
-            h = hess(x)
-        step = _trust_region_step(h, g, delta, shift_floor, dim)
+            h = _ShiftedHessian(hess(x), shift_floor, order)
+            order = h.order
+        step = _trust_region_step(h, g, delta, dim)
         size = float(np.linalg.norm(step))
-        predicted = float(g @ step + 0.5 * step @ (h @ step))
+        predicted = float(g @ step + 0.5 * step @ (h.matrix @ step))
         e_new, g_new = fun(x + step)
         evaluations += 1
         tol = noise(x, e)
@@ -238,55 +239,88 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
             delta = min(2.0 * delta, _RADIUS_MAX * radius)
         if accept:
             x, e, g, h = x + step, e_new, g_new, None
-        elif in_noise and _factor_positive_definite(h, shift_floor) is None:
+        elif in_noise and h.positive_definite()[0] > shift_floor:
             x_nc, e_nc, g_nc, n_eval = _follow_negative_curvature(x, e, g, h, fun, tol, dim,
-                                                                  shift_floor, radius)
+                                                                  radius)
             evaluations += n_eval
             if x_nc is not None:
                 x, e, g, h, delta = x_nc, e_nc, g_nc, None, radius
 
 
-def _trust_region_step(h: sp.spmatrix, g: np.ndarray, delta: float, shift_floor: float,
-                       dim: int) -> np.ndarray:
+class _ShiftedHessian:
+    """H + s I for one Hessian H, factored by a no-pivot sparse LU in a fill-reducing order.
+
+    The order comes from the first Hessian of a polish (SuperLU's minimum degree on H + H^T)
+    and is reused for the later ones (same bonds, same sparsity pattern), so each
+    factorization skips the ordering. The smallest positive definite shift (>= the floor,
+    the floor times 8^k) is searched once per Hessian and kept."""
+
+    def __init__(self, h: sp.spmatrix, shift_floor: float, order: np.ndarray | None = None):
+        self.matrix = h
+        self.shift_floor = shift_floor
+        if order is None:
+            a = (h + _ordering_shift(h) * sp.identity(h.shape[0], format="csr")).tocsc()
+            order = np.argsort(spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                         options={"SymmetricMode": True}).perm_c)
+        self.order = order
+        self._permuted = h.tocsr()[order][:, order].tocsc()
+        self._identity = sp.identity(h.shape[0], format="csc")
+        self._pd: tuple[float, Callable[[np.ndarray], np.ndarray]] | None = None
+
+    def factor(self, shift: float) -> Callable[[np.ndarray], np.ndarray] | None:
+        """Solver b -> (H + shift I)^-1 b if H + shift I is positive definite, else None.
+
+        A symmetric no-pivot LU is L D L^T: by Sylvester's law the pivot signs give the
+        inertia."""
+        try:
+            lu = spla.splu((self._permuted + shift * self._identity).tocsc(),
+                           permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                           options={"SymmetricMode": True})
+        except RuntimeError:  # exactly singular
+            return None
+        if not np.array_equal(lu.perm_r, lu.perm_c) or (lu.U.diagonal() <= 0.0).any():
+            return None
+        order, inverse = self.order, np.argsort(self.order)
+        return lambda b: lu.solve(b[order])[inverse]
+
+    def positive_definite(self) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
+        """Smallest shift_floor * 8^k (k >= 0) making H + shift I positive definite, and
+        its solver."""
+        if self._pd is None:
+            shift = self.shift_floor
+            for _ in range(64):
+                if (solve := self.factor(shift)) is not None:
+                    self._pd = shift, solve
+                    break
+                shift *= 8.0
+            else:
+                raise ConvergenceError(f"no shift up to {shift:g} makes the Hessian positive "
+                                       "definite")
+        return self._pd
+
+
+def _ordering_shift(h: sp.spmatrix) -> float:
+    """A shift making H + shift I safely factorizable (for the ordering only): max |H_ij|
+    row sum (Gershgorin) plus one."""
+    return float(abs(h).sum(axis=1).max()) + 1.0
+
+
+def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
+                       ) -> np.ndarray:
     """Step -(H + s I)^-1 g with H + s I positive definite and |step| <~ delta (10 %)."""
-    shift, lu = _positive_definite_shift(h, shift_floor)
-    step = _drop_translation(-lu.solve(g), dim)
+    shift, solve = h.positive_definite()
+    step = _drop_translation(-solve(g), dim)
     for _ in range(_SHIFT_ITERATIONS):
         size = float(np.linalg.norm(step))
         if size <= 1.1 * delta:
             break
         # Newton step on 1/|p(s)| = 1/delta; from the left it stays positive definite
-        shift += size ** 2 / float(step @ lu.solve(step)) * (size - delta) / delta
-        lu = _factor_positive_definite(h, shift)
-        if lu is None:  # round-off; fall back to a gradient-like step of length delta
+        shift += size ** 2 / float(step @ solve(step)) * (size - delta) / delta
+        solve = h.factor(shift)
+        if solve is None:  # round-off; fall back to a gradient-like step of length delta
             return -delta * _drop_translation(g, dim) / np.linalg.norm(g)
-        step = _drop_translation(-lu.solve(g), dim)
+        step = _drop_translation(-solve(g), dim)
     return step
-
-
-def _factor_positive_definite(h: sp.spmatrix, shift: float) -> spla.SuperLU | None:
-    """LU of H + shift I without pivoting if it is positive definite (all pivots > 0), else None.
-
-    A symmetric no-pivot LU is L D L^T: by Sylvester's law the pivot signs give the inertia.
-    """
-    a = (h + shift * sp.identity(h.shape[0], format="csr")).tocsc()
-    try:
-        lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                       options={"SymmetricMode": True})
-    except RuntimeError:  # exactly singular
-        return None
-    if not np.array_equal(lu.perm_r, lu.perm_c) or (lu.U.diagonal() <= 0.0).any():
-        return None
-    return lu
-
-
-def _positive_definite_shift(h: sp.spmatrix, shift: float) -> tuple[float, spla.SuperLU]:
-    """Smallest shift * 8^k (k >= 0) making H + shift I positive definite, and its LU."""
-    for _ in range(64):
-        if (lu := _factor_positive_definite(h, shift)) is not None:
-            return shift, lu
-        shift *= 8.0
-    raise ConvergenceError(f"no shift up to {shift:g} makes the Hessian positive definite")
 
 
 def _drop_translation(step: np.ndarray, dim: int) -> np.ndarray:
@@ -295,15 +329,17 @@ def _drop_translation(step: np.ndarray, dim: int) -> np.ndarray:
     return (step - step.mean(axis=0)).ravel()
 
 
-def _follow_negative_curvature(x: np.ndarray, e: float, g: np.ndarray, h: sp.spmatrix,
+def _follow_negative_curvature(x: np.ndarray, e: float, g: np.ndarray, h: _ShiftedHessian,
                                fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
-                               tol: float, dim: int, shift_floor: float, max_move: float):
+                               tol: float, dim: int, max_move: float):
     """Backtracking search along the lowest eigenvector of H, downhill, first node move
     ``max_move``: (x, E, g, evaluations) of the first point lowering E by more than ``tol``,
     or (None, None, None, evaluations)."""
-    shift, _ = _positive_definite_shift(h, shift_floor)
-    v0 = np.random.default_rng(0).standard_normal(h.shape[0])
-    _, vec = spla.eigsh(h.tocsc(), k=1, sigma=-shift, which="LM", v0=v0)
+    shift, solve = h.positive_definite()
+    n = h.matrix.shape[0]
+    v0 = np.random.default_rng(0).standard_normal(n)
+    _, vec = spla.eigsh(h.matrix, k=1, sigma=-shift, which="LM", v0=v0,
+                        OPinv=spla.LinearOperator((n, n), matvec=solve, dtype=float))
     v = _drop_translation(vec[:, 0], dim)
     v *= -np.sign(v @ g) or 1.0
     alpha = max_move / np.abs(v).max()
