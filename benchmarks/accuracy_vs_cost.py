@@ -93,7 +93,8 @@ def run(net, name: str, protocol: Protocol) -> dict:
     return {"name": name, "gamma_c": r.gamma_c, "K_c": r.K_c, "seconds": seconds,
             "evaluations": int(sum(row["evaluations"] for row in rows)),
             "iterations": int(sum(row["iterations"] for row in rows)),
-            "newton_maxiter": minimizer(name).newton_maxiter,
+            "newton": [getattr(minimizer(name), k)
+                       for k in ("newton_first", "newton_maxiter", "newton_after")],
             "bracket": bracket}
 
 
@@ -233,8 +234,8 @@ def main() -> None:
             "max over the bracketing steps with sigma_xy > 1e-8 (sigma_xz in 3D; for settle the "
             "rigid bracketing step is a settled trial, its sigma within the settle bound). "
             "Reference ftol raised above the network's force round-off floor (Mikado). "
-            "Runs cached before session 3's Newton cap change used 20-iteration Newton "
-            "attempts (newton, settle rows); delete the cache entries to redo them. "
+            "newton and settle rows: the session-4 ladder (Newton caps 20, 60, 180, 200 and "
+            "FIRE budget 20k at the last rung); delete cache entries to redo them. "
             "Wall times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
     (RESULTS / "accuracy_vs_cost.md").write_text(text)
