@@ -1,19 +1,22 @@
 """Wall time of the per-sample protocol (lmpfiber sample) and its split, for several sizes.
 
     python benchmarks/protocol_cost.py --W 20 50 100 --seed 1 [--z 3.3] [--min fire]
-        [--polish newton] [--settle 0.25] [--newton-maxiter 200] [--log]
+        [--polish newton] [--settle 0.25] [--newton-maxiter 200] [--log] [--bracketing-only]
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
 split is wall time; CPU is the process time of the whole sample (LAMMPS runs in-process, one
 MPI rank), the better measure on a shared machine. ``--log`` prints one line per relaxed
 state to stderr (CPU seconds so far, phase, gamma, sigma_xy, rigid/settled, iterations), to see
-where a long run spends its time.
+where a long run spends its time. ``--bracketing-only`` stops each size at its first rigid
+bracketing state (positive shear) and prints that part's cost and the peak memory instead: it
+shows that a large network (W = 200) runs, where a whole sample would not fit the time.
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import sys
 import time
 
@@ -31,6 +34,34 @@ def _logger(c0: float):
     return log
 
 
+class _FirstRigid(Exception):
+    """Raised by the --bracketing-only step callback at the first rigid state."""
+
+
+def _bracketing_only(W: int, net, minimizer: Minimizer, protocol: Protocol, log) -> None:
+    rows: list[dict] = []
+
+    def step(row: dict) -> None:
+        rows.append(row)
+        if log is not None:
+            log(row)
+        if row["phase"] == "bracketing" and row["rigid"]:
+            raise _FirstRigid
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    with LammpsShear(net, minimizer=minimizer) as sim:
+        try:
+            run_sample(sim, protocol, directions=(1,), on_step=step)
+        except _FirstRigid:
+            pass
+        ftol = sim.ftol
+    last = rows[-1]
+    print(f"| {W} | {net.n_nodes} | {net.n_bonds} | {ftol:.2g} | {time.perf_counter() - t0:.1f} | "
+          f"{time.process_time() - c0:.1f} | {len(rows) - 2} | {last['gamma']:.2f} | "
+          f"{last['iterations']} | {sum(r['iterations'] for r in rows)} | "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} |", flush=True)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--W", type=int, nargs="+", default=[20, 50, 100])
@@ -41,11 +72,22 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--settle", type=float, default=None, help="Protocol.settle (default off)")
     ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
     ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
+    ap.add_argument("--bracketing-only", action="store_true",
+                    help="stop at the first rigid bracketing state (positive shear)")
     args = ap.parse_args(argv)
     protocol = Protocol(settle=args.settle)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
                           newton_maxiter=args.newton_maxiter)
     print(f"protocol: {protocol}; minimizer: {minimizer}; z = {args.z}, seed = {args.seed}\n")
+    if args.bracketing_only:
+        print("| W | nodes | bonds | ftol | wall (s) | CPU (s) | floppy steps | first rigid gamma "
+              "| its iterations | iterations in all | peak RSS (MB) |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|", flush=True)
+        for W in args.W:
+            net = triangular(W=W, z=args.z, seed=args.seed)
+            _bracketing_only(W, net, minimizer, protocol,
+                             _logger(time.process_time()) if args.log else None)
+        return
     print("| W | nodes | bonds | wall (s) | CPU (s) | bracketing (s) | bisection (s) | sweep (s) | "
           "minimizations | iterations | gamma_c (+/-) | K_c (+/-) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|", flush=True)
