@@ -179,14 +179,15 @@ class LammpsShear:
 
     def _newton_minimize(self, ftol: float) -> dict:
         """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes to a
-        rung (newton_ftol first, then 10x tighter each time, ending at ``ftol``) and Newton
-        tries to finish from each rung; at the last rung ``style`` runs newton_after
-        iterations between attempts, until maxiter iterations are spent or ``style`` stops
-        for another reason. Each failed attempt triples the next one's iteration cap
-        (newton_first, ... up to newton_maxiter) and the last rung's ``style`` iterations
-        before it. A failed attempt is not wasted: near gamma_c it moves the state along the
-        flat valley that ``style`` crawls through, so the attempts from rungs already met
-        act as one longer Newton run."""
+        rung (newton_ftol first, then 10x tighter each time it is met, ending at ``ftol``),
+        for at most newton_after iterations, and Newton tries to finish from where it
+        stopped. Each failed attempt triples the next one's iteration cap (newton_first, ...
+        up to newton_maxiter) and the ``style`` iterations before it, so where Newton keeps
+        failing (far from a quadratic basin) ``style`` does most of the work, and where
+        ``style`` crawls (near-critical states) Newton keeps getting tries. A failed attempt is
+        not wasted: near gamma_c it moves the state along the flat valley that ``style``
+        crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent,
+        or ``style`` stops at the last rung for another reason than its iteration budget."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
@@ -195,7 +196,7 @@ class LammpsShear:
         while True:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
-            self._set(ftol=rung, maxiter=min(left, m.newton_after * 3 ** failed) if last else left)
+            self._set(ftol=rung, maxiter=min(left, m.newton_after * 3 ** failed))
             try:
                 self._run("relax")
             finally:
@@ -205,6 +206,7 @@ class LammpsShear:
             more["iterations"] += info["iterations"]
             more["evaluations"] += info["evaluations"]
             info = more
+            met = info["fnorm"] <= rung
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
                     or (last and not info["stop"].startswith("max iterations"))):
                 break
@@ -213,7 +215,8 @@ class LammpsShear:
             if info["fnorm"] <= ftol:
                 break
             failed += 1
-            rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung  # exactly ftol at the end
+            if met:  # exactly ftol at the end
+                rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung
         info["stop"] = "; ".join(stops)
         return info
 

@@ -45,9 +45,9 @@ class Minimizer:
                     made far from the basin stay short
     newton_maxiter  iteration cap of the later attempts (200: near gamma_c at W = 50 the last
                     attempt needs 20-200 iterations; 20 left FIRE stalling for 1e6 iterations)
-    newton_after    at the last rung (ftol itself), ``style`` iterations between Newton
-                    attempts: where ``style`` crawls (near-critical rigid states), Newton gets
-                    another try every newton_after iterations instead of after maxiter
+    newton_after    ``style`` iterations before a Newton attempt (tripled after each failed
+                    one): where ``style`` crawls (near-critical states), Newton gets another
+                    try every newton_after iterations instead of after maxiter
     """
 
     style: str = "fire"
