@@ -82,7 +82,7 @@ def test_loosened_relaxation_restores_ftol(network, polish):
 
 def test_newton_ladder_escalates(network):
     """Each failed Newton attempt triples the next one's iteration cap (up to newton_maxiter)
-    and, at the last rung, the FIRE iterations before it (newton_after, 3x, 9x, ...)."""
+    and the FIRE budget before it (newton_after x cap / newton_first)."""
     def relaxed(**kwargs):
         with LammpsShear(network, minimizer=Minimizer(polish="newton", **kwargs)) as sim:
             sim.relax()
@@ -92,12 +92,14 @@ def test_newton_ladder_escalates(network):
     caps = [int(n) for n in re.findall(r"newton \((\d+) it\)", step.stop)]
     assert step.converged and step.fnorm <= 1e-12
     assert caps[:2] == [1, 3] and max(caps) <= 9 and len(caps) >= 3
-    step = relaxed(newton_ftol=1e-12, newton_first=1, newton_maxiter=1, newton_after=30)
+    step = relaxed(newton_ftol=1e-12, newton_first=1, newton_maxiter=9, newton_after=30)
     fire = [run for run in step.stop.split("; ") if run.startswith("fire")]
-    n = len(fire) - 1  # FIRE runs cut by their budget of 30 * 3^k iterations
+    n = len(fire) - 1  # FIRE runs cut by their budgets 30, 90, 270, 270, ...
     assert step.converged and n >= 2
     assert fire[:n] == ["fire to 1e-12: max iterations"] * n
-    assert step.iterations > 30 * (3 ** n - 1) // 2 + n
+    budgets = [30 * min(3 ** k, 9) for k in range(n)]
+    newton = sum(int(k) for k in re.findall(r"newton \((\d+) it\)", step.stop))
+    assert sum(budgets) + newton < step.iterations <= sum(budgets) + newton + 30 * 9
 
 
 def test_newton_result_is_lammps_own_evaluation(network):

@@ -182,9 +182,10 @@ class LammpsShear:
         rung (newton_ftol first, then 10x tighter each time it is met, ending at ``ftol``),
         for at most newton_after iterations, and Newton tries to finish from where it
         stopped. Each failed attempt triples the next one's iteration cap (newton_first, ...
-        up to newton_maxiter) and the ``style`` iterations before it, so where Newton keeps
-        failing (far from a quadratic basin) ``style`` does most of the work, and where
-        ``style`` crawls (near-critical states) Newton keeps getting tries. A failed attempt is
+        up to newton_maxiter) and the ``style`` iterations before it (newton_after x cap /
+        newton_first, so both stop growing together), so where Newton keeps failing (far from
+        a quadratic basin) ``style`` does most of the work, and where ``style`` crawls
+        (near-critical states) Newton keeps getting tries. A failed attempt is
         not wasted: near gamma_c it moves the state along the flat valley that ``style``
         crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent,
         or ``style`` stops at the last rung for another reason than its iteration budget."""
@@ -196,7 +197,9 @@ class LammpsShear:
         while True:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
-            self._set(ftol=rung, maxiter=min(left, m.newton_after * 3 ** failed))
+            cap = min(m.newton_first * 3 ** failed, m.newton_maxiter)
+            budget = m.newton_after * cap // min(m.newton_first, m.newton_maxiter)
+            self._set(ftol=rung, maxiter=min(left, budget))
             try:
                 self._run("relax")
             finally:
@@ -210,8 +213,7 @@ class LammpsShear:
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
                     or (last and not info["stop"].startswith("max iterations"))):
                 break
-            info = self._newton(info, stops, ftol, min(m.newton_first * 3 ** failed,
-                                                       m.newton_maxiter))
+            info = self._newton(info, stops, ftol, cap)
             if info["fnorm"] <= ftol:
                 break
             failed += 1

@@ -45,9 +45,10 @@ class Minimizer:
                     made far from the basin stay short
     newton_maxiter  iteration cap of the later attempts (200: near gamma_c at W = 50 the last
                     attempt needs 20-200 iterations; 20 left FIRE stalling for 1e6 iterations)
-    newton_after    ``style`` iterations before a Newton attempt (tripled after each failed
-                    one): where ``style`` crawls (near-critical states), Newton gets another
-                    try every newton_after iterations instead of after maxiter
+    newton_after    ``style`` iterations before the first Newton attempt; later ones grow
+                    with the attempt cap (newton_after x cap / newton_first: 20k, 60k, 180k,
+                    200k): where ``style`` crawls (near-critical states), Newton gets another
+                    try instead of ``style`` running to maxiter
     """
 
     style: str = "fire"
