@@ -262,7 +262,7 @@ class _ShiftedHessian:
             a = (h + _ordering_shift(h) * sp.identity(h.shape[0], format="csr")).tocsc()
             order = np.argsort(spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                                          options={"SymmetricMode": True}).perm_c)
-        self.order = order
+        self.order, self._inverse = order, np.argsort(order)
         self._permuted = h.tocsr()[order][:, order].tocsc()
         self._identity = sp.identity(h.shape[0], format="csc")
         self._pd: tuple[float, Callable[[np.ndarray], np.ndarray]] | None = None
@@ -280,7 +280,7 @@ class _ShiftedHessian:
             return None
         if not np.array_equal(lu.perm_r, lu.perm_c) or (lu.U.diagonal() <= 0.0).any():
             return None
-        order, inverse = self.order, np.argsort(self.order)
+        order, inverse = self.order, self._inverse
         return lambda b: lu.solve(b[order])[inverse]
 
     def positive_definite(self) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
