@@ -179,16 +179,14 @@ class LammpsShear:
 
     def _newton_minimize(self, ftol: float) -> dict:
         """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes to a
-        rung (newton_ftol first, then 10x tighter each time it is met, ending at ``ftol``),
-        for at most newton_after iterations, and Newton tries to finish from where it
-        stopped. Each failed attempt triples the next one's iteration cap (newton_first, ...
-        up to newton_maxiter) and the ``style`` iterations before it (newton_after x cap /
-        newton_first, so both stop growing together), so where Newton keeps failing (far from
-        a quadratic basin) ``style`` does most of the work, and where ``style`` crawls
-        (near-critical states) Newton keeps getting tries. A failed attempt is
-        not wasted: near gamma_c it moves the state along the flat valley that ``style``
-        crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent,
-        or ``style`` stops at the last rung for another reason than its iteration budget."""
+        rung (newton_ftol first, then 10x tighter, ending at ``ftol``) and Newton tries to
+        finish from there. Each failed attempt triples the next one's iteration cap
+        (newton_first, ... up to newton_maxiter). At the last rung ``style`` runs at most
+        newton_after x cap / newton_first iterations between attempts (20k .. 200k), so a
+        stalled ``style`` hands back to Newton. A failed attempt is not wasted: near gamma_c
+        it moves the state along the flat valley that ``style`` crawls through. Ends when the
+        force 2-norm is <= ftol, maxiter iterations are spent, or ``style`` stops at the last
+        rung for another reason than its iteration budget."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
@@ -199,7 +197,7 @@ class LammpsShear:
             left = m.maxiter - info["iterations"]
             cap = min(m.newton_first * 3 ** failed, m.newton_maxiter)
             budget = m.newton_after * cap // min(m.newton_first, m.newton_maxiter)
-            self._set(ftol=rung, maxiter=min(left, budget))
+            self._set(ftol=rung, maxiter=min(left, budget) if last else left)
             try:
                 self._run("relax")
             finally:
@@ -209,7 +207,6 @@ class LammpsShear:
             more["iterations"] += info["iterations"]
             more["evaluations"] += info["evaluations"]
             info = more
-            met = info["fnorm"] <= rung
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
                     or (last and not info["stop"].startswith("max iterations"))):
                 break
@@ -217,8 +214,7 @@ class LammpsShear:
             if info["fnorm"] <= ftol:
                 break
             failed += 1
-            if met:  # exactly ftol at the end
-                rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung
+            rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung  # exactly ftol at the end
         info["stop"] = "; ".join(stops)
         return info
 

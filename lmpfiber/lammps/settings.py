@@ -45,10 +45,10 @@ class Minimizer:
                     made far from the basin stay short
     newton_maxiter  iteration cap of the later attempts (200: near gamma_c at W = 50 the last
                     attempt needs 20-200 iterations; 20 left FIRE stalling for 1e6 iterations)
-    newton_after    ``style`` iterations before the first Newton attempt; later ones grow
-                    with the attempt cap (newton_after x cap / newton_first: 20k, 60k, 180k,
-                    200k): where ``style`` crawls (near-critical states), Newton gets another
-                    try instead of ``style`` running to maxiter
+    newton_after    at the last rung (ftol itself), ``style`` iterations between Newton
+                    attempts, growing with the attempt cap (newton_after x cap / newton_first:
+                    20k, 60k, 180k, 200k): a stalled ``style`` hands back to Newton instead of
+                    running to maxiter
     """
 
     style: str = "fire"
