@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class LmpfiberError(Exception):
     """Base class of all lmpfiber errors."""
@@ -46,3 +48,12 @@ def check_range(name: str, value: float, lo: float | None = None, hi: float | No
         hi_s = "inf" if hi is None else f"{hi:g}"
         raise ParameterError(name, f"must be in {left}{lo_s}, {hi_s}{right}, got {value!r}")
     return value
+
+
+def check_integer(name: str, value: Any, lo: int) -> int:
+    """Return ``value`` as an int if it is an integer >= lo (bool refused), else raise
+    :class:`ParameterError`."""
+    if isinstance(value, bool) or int(value) != value or value < lo:
+        raise ParameterError(name, f"must be an integer >= {lo}, got {value!r}")
+    return int(value)
+

@@ -69,7 +69,7 @@ import pandas as pd
 
 from .bending import reduced_kappa
 from .conventions import force_floor, shear_component
-from .errors import ConvergenceError, ParameterError, check_range
+from .errors import ConvergenceError, ParameterError, check_integer, check_range
 from .observables import (PSI_REL_TOL, bond_tensions, differential_nonaffinity,
                           force_histogram, force_moments, nonaffine_displacements,
                           participation)
@@ -79,12 +79,6 @@ from .shear import ShearEngine, StepResult, differential_modulus
 _SETTLE_DECADE = 0.3
 #: Phases of the protocol, in the order they run for each direction.
 PHASES = ("bracketing", "bisection", "sweep")
-
-
-def _integer(name: str, value: Any, lo: int) -> int:
-    if isinstance(value, bool) or int(value) != value or value < lo:
-        raise ParameterError(name, f"must be an integer >= {lo}, got {value!r}")
-    return int(value)
 
 
 @dataclass(frozen=True)
@@ -120,9 +114,9 @@ class Protocol:
     def __post_init__(self):
         check_range("dgamma", float(self.dgamma), 0.0, lo_open=True)
         check_range("threshold", float(self.threshold), 0.0, lo_open=True)
-        _integer("bisections", self.bisections, 1)
+        check_integer("bisections", self.bisections, 1)
         check_range("gamma_max", float(self.gamma_max), float(self.dgamma))
-        _integer("retries", self.retries, 0)
+        check_integer("retries", self.retries, 0)
         check_range("excess_min", float(self.excess_min), 0.0, lo_open=True)
         check_range("excess_max", float(self.excess_max), float(self.excess_min), lo_open=True)
         half_width = self.dgamma / 2 ** (self.bisections + 1)
@@ -130,11 +124,11 @@ class Protocol:
             raise ParameterError("excess_min", f"must exceed half the final bracket width, "
                                  f"dgamma / 2**(bisections + 1) = {half_width:.3g}, so that "
                                  f"the sweep starts above gamma_c; got {self.excess_min:g}")
-        _integer("per_decade", self.per_decade, 1)
+        check_integer("per_decade", self.per_decade, 1)
         check_range("psi_tol", float(self.psi_tol), 0.0)
         if self.settle is not None:
             check_range("settle", float(self.settle), 0.0, 1.0, lo_open=True, hi_open=True)
-        _integer("settle_rungs", self.settle_rungs, 2)
+        check_integer("settle_rungs", self.settle_rungs, 2)
         check_range("settle_margin", float(self.settle_margin), 0.0, hi=float("inf"),
                     hi_open=True)
 

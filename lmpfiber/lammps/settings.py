@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..conventions import MU, default_ftol
-from ..errors import ParameterError, check_range
+from ..errors import ParameterError, check_integer, check_range
 from ..network import Network
 
 MIN_STYLES = ("fire", "cg", "sd")
@@ -79,10 +79,7 @@ class Minimizer:
         check_range("maxeval", self.maxeval, 1, None)
         check_range("newton_ftol", self.newton_ftol, 0.0, None, lo_open=True)
         for name in ("newton_first", "newton_maxiter", "newton_after"):
-            n = getattr(self, name)
-            if isinstance(n, bool) or int(n) != n:
-                raise ParameterError(name, f"must be an integer, got {n!r}")
-            check_range(name, n, 1, None)
+            check_integer(name, getattr(self, name), 1)
         if self.dt is not None:
             check_range("dt", self.dt, 0.0, None, lo_open=True)
 

@@ -19,7 +19,7 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from ..conventions import MU, SHEAR_TILT, bond_tension
-from ..errors import ConvergenceError, ParameterError, check_range
+from ..errors import ConvergenceError, check_integer, check_range
 from ..network import Box, Network
 from ..observables import strained_box
 from ..shear import StepResult, check_loosen
@@ -68,8 +68,8 @@ class ReferenceShear:
             self._triplets, l_ijk = bending_triplets(network)
             self._k_bend = self.kappa / l_ijk
         self.gtol = check_range("gtol", float(gtol), 0.0, lo_open=True)
-        self.maxiter = _positive_int("maxiter", maxiter)
-        self.newton_maxiter = _positive_int("newton_maxiter", newton_maxiter)
+        self.maxiter = check_integer("maxiter", maxiter, 1)
+        self.newton_maxiter = check_integer("newton_maxiter", newton_maxiter, 1)
         self._gamma = 0.0
         self._x = np.array(network.positions, dtype=float)
 
@@ -171,7 +171,7 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
     LAMMPS ``minimize`` criterion); returns (positions (N, dim), iterations, evaluations, stop).
     Used by the LAMMPS engine (``Minimizer(polish="newton")``) on positions gathered from it."""
     check_range("ftol", float(ftol), 0.0, lo_open=True)
-    maxiter = _positive_int("maxiter", maxiter)
+    maxiter = check_integer("maxiter", maxiter, 1)
     fun, hess, noise = objective(network, box, mu)
     l0_min = float(network.rest_lengths.min(initial=np.inf))
     with threadpool_limits(limits=1, user_api="blas"):
@@ -180,12 +180,6 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
             gtol=float(ftol), maxiter=maxiter, shift_floor=_SHIFT_FLOOR * mu / l0_min,
             radius=0.1 * l0_min, order_norm=2)
     return x.reshape(network.n_nodes, network.dim), iterations, evaluations, stop
-
-
-def _positive_int(name: str, value: int) -> int:
-    if int(value) != value or value < 1:
-        raise ParameterError(name, f"must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
