@@ -82,8 +82,9 @@ def run(net, name: str, protocol: Protocol) -> dict:
     comp = f"sigma_{shear_component(net.dim)}"
     protocol = dataclasses.replace(protocol, **FAMILIES[name.split(":")[0]][1])
     t0 = time.perf_counter()
+    settings = minimizer(name)
     try:
-        with LammpsShear(net, minimizer=minimizer(name)) as sim:
+        with LammpsShear(net, minimizer=settings) as sim:
             r = critical_strain(sim, protocol, on_step=rows.append)
     except ConvergenceError as err:
         return {"name": name, "failed": str(err).split(";")[0],
@@ -93,7 +94,7 @@ def run(net, name: str, protocol: Protocol) -> dict:
     return {"name": name, "gamma_c": r.gamma_c, "K_c": r.K_c, "seconds": seconds,
             "evaluations": int(sum(row["evaluations"] for row in rows)),
             "iterations": int(sum(row["iterations"] for row in rows)),
-            "newton": [getattr(minimizer(name), k)
+            "newton": [getattr(settings, k)
                        for k in ("newton_first", "newton_maxiter", "newton_after")],
             "bracket": bracket}
 

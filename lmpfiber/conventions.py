@@ -106,4 +106,3 @@ def default_ftol(network: Network, mu: float = MU) -> float:
     trust region collapses there), so the tolerance follows the floor: W = 100: 3.2e-12,
     W = 200: 1.3e-11."""
     return max(FTOL, FTOL_FLOOR_MARGIN * force_floor(network, mu))
-

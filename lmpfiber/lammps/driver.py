@@ -191,12 +191,13 @@ class LammpsShear:
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
         rung = max(ftol, m.newton_ftol)
+        first = min(m.newton_first, m.newton_maxiter)
         failed = 0
         while True:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
-            cap = min(m.newton_first * 3 ** failed, m.newton_maxiter)
-            budget = m.newton_after * cap // min(m.newton_first, m.newton_maxiter)
+            cap = min(first * 3 ** failed, m.newton_maxiter)
+            budget = m.newton_after * cap // first
             self._set(ftol=rung, maxiter=min(left, budget) if last else left)
             try:
                 self._run("relax")
