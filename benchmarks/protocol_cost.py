@@ -2,6 +2,7 @@
 
     python benchmarks/protocol_cost.py --W 20 50 100 --seed 1 [--z 3.3] [--min fire]
         [--polish newton] [--settle 0.25] [--newton-maxiter 200] [--log] [--bracketing-only]
+        [--direction 1|-1]
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
@@ -11,6 +12,8 @@ state to stderr (CPU seconds so far, phase, gamma, sigma_xy, rigid/settled, iter
 where a long run spends its time. ``--bracketing-only`` stops each size at its first rigid
 bracketing state (positive shear) and prints that part's cost and the peak memory instead: it
 shows that a large network (W = 200) runs, where a whole sample would not fit the time.
+``--direction`` runs one shear direction only (each starts from the relaxed gamma = 0 state, so
+the two directions of a large sample can run as two processes; their CPU times add up).
 """
 
 from __future__ import annotations
@@ -74,6 +77,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
     ap.add_argument("--bracketing-only", action="store_true",
                     help="stop at the first rigid bracketing state (positive shear)")
+    ap.add_argument("--direction", type=int, choices=(1, -1), default=None,
+                    help="one shear direction only (default both)")
     args = ap.parse_args(argv)
     protocol = Protocol(settle=args.settle)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
@@ -95,16 +100,22 @@ def main(argv: list[str] | None = None) -> None:
         net = triangular(W=W, z=args.z, seed=args.seed)
         t0, c0 = time.perf_counter(), time.process_time()
         with LammpsShear(net, minimizer=minimizer) as sim:
-            run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None)
+            run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None,
+                             directions=(1, -1) if args.direction is None else (args.direction,))
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         split = [sum(c.seconds[p] for c in run.critical.values()) for p in PHASES]
         t = run.table
         c = run.critical
+        gamma_c = " / ".join(f"{c[d].gamma_c:.6f}" if d in c else "-" for d in (1, -1))
+        K_c = " / ".join(f"{c[d].K_c:.4f}" if d in c else "-" for d in (1, -1))
         print(f"| {W} | {net.n_nodes} | {net.n_bonds} | {total:.1f} | {cpu:.1f} | "
               + " | ".join(f"{s:.1f}" for s in split)
-              + f" | {int(t['runs'].sum())} | {int(t['iterations'].sum())} | "
-              f"{c[1].gamma_c:.6f} / {c[-1].gamma_c:.6f} | {c[1].K_c:.4f} / {c[-1].K_c:.4f} |",
+              + f" | {int(t['runs'].sum())} | {int(t['iterations'].sum())} | {gamma_c} | {K_c} |",
               flush=True)
+        for d, r in c.items():
+            kept = int((~t["converged"] & (t["phase"] == "sweep") & (t["direction"] == d)).sum())
+            print(f"direction {d:+d}: {kept} sweep states kept unconverged (stress resolved); "
+                  f"sweep stop: {r.sweep_stop}", flush=True)
 
 
 if __name__ == "__main__":

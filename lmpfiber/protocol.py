@@ -38,9 +38,16 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   (gamma_lo floppy, gamma_hi rigid), width ``dgamma / 2**bisections``.
 * **Sweep.** From the last floppy configuration, shear step-wise to gamma_c + s Dgamma for
   log-spaced Dgamma (``excess_min`` .. ``excess_max``, ``per_decade`` points per decade),
-  s = +1 or -1 the direction; each direction has its own gamma_c. A sweep step that does
-  not converge (after the retries) ends that sweep, not the sample: the rows relaxed so far
-  are kept and ``CriticalStrain.sweep_stop`` holds the error.
+  s = +1 or -1 the direction; each direction has its own gamma_c. A sweep state that stops
+  short of the force tolerance but whose stress is resolved (shear's sign,
+  s sigma_s >= threshold + ``settle_margin`` f / l^(dim-1), as in the settled-rigidity test)
+  is kept as it is, its row ``converged = False``, and the sweep goes on from it: such
+  states exist (W = 50 seed 1, gamma_c- + 3.2e-4: sigma_xy = -8.3e-6, FIRE and Newton
+  crawl at f ~ 5e-11 > ftol 1e-12 while sigma changes by < 3e-13; the descent left is a
+  large, nearly free motion of non-load-bearing parts, Hessian eigenvalues ~ -5e-12), and
+  retrying them costs millions of iterations for nothing. A sweep step that neither
+  converges (after the retries) nor resolves its stress ends that sweep, not the sample:
+  the rows relaxed so far are kept and ``CriticalStrain.sweep_stop`` holds the error.
 * **K_c = K at gamma_c+**: :func:`critical_modulus`, the first entry of
   :func:`lmpfiber.shear.differential_modulus` on the sweep, i.e. the one-sided first-order
   difference (sigma_2 - sigma_1) / (gamma_2 - gamma_1) between the two sweep points nearest
@@ -198,9 +205,11 @@ class _Runner:
         self.forces: np.ndarray | None = None  # bond tensions of the last relaxed state
 
     def relaxed(self, gamma: float | None, phase: str, direction: int, *,
-                settle: bool = False) -> tuple[StepResult, bool]:
+                settle: bool = False, resolved: bool = False) -> tuple[StepResult, bool]:
         """Shear to ``gamma`` (None: stay) and relax; retry; record a row; return (step, rigid).
-        ``settle``: a trial, which may be declared rigid once its stress has settled."""
+        ``settle``: a trial, which may be declared rigid once its stress has settled.
+        ``resolved``: a sweep state, kept unconverged (no retries) when its stress is
+        resolved (:meth:`_resolved`)."""
         start, start_gamma = self.engine.positions(), self.engine.gamma
         step, settled, runs = None, False, 0
         if settle and self.p.settle is not None:
@@ -211,11 +220,11 @@ class _Runner:
             step = more if step is None else _combined(step, more)
             runs += 1
             for _ in range(self.p.retries):
-                if step.converged:
+                if step.converged or (resolved and self._resolved(step, direction)):
                     break
                 step = _combined(step, self.engine.relax(), "relax again")
                 runs += 1
-        if not step.converged:
+        if not step.converged and not (resolved and self._resolved(step, direction)):
             raise ConvergenceError(
                 f"minimization at gamma = {step.gamma:.17g} ({phase}) not converged after "
                 f"{runs} runs: stop '{step.stop}', fnorm {step.fnorm:.3g}, fmax {step.fmax:.3g}, "
@@ -243,6 +252,13 @@ class _Runner:
         if self.on_step is not None:
             self.on_step(row)
         return step, rigid
+
+    def _resolved(self, step: StepResult, direction: int) -> bool:
+        """Is the stress of an unconverged state resolved: the shear's sign and
+        s sigma_s >= threshold + settle_margin f / l^(dim-1), far above what minimizer
+        residue can carry (module docstring, Sweep)?"""
+        margin = self.p.settle_margin / self.length ** (self.network.dim - 1)
+        return direction * step.sigma(self.component) >= self.p.threshold + margin * step.fnorm
 
     def _settle(self, gamma: float | None, direction: int) -> tuple[StepResult, bool, int]:
         """The settled-rigidity ladder (module docstring) from the current state, sheared
@@ -317,7 +333,7 @@ class _Runner:
         at_critical, sweep_stop = None, None
         for d in excess:
             try:
-                self.relaxed(gamma_c + direction * float(d), "sweep", direction)
+                self.relaxed(gamma_c + direction * float(d), "sweep", direction, resolved=True)
             except ConvergenceError as err:  # gamma_c and the states relaxed so far stand
                 sweep_stop = str(err)
                 break

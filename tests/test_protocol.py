@@ -23,16 +23,17 @@ class Analytic:
     ``unconverged[k]`` = number of runs that stop short of convergence at the k-th step_to.
     ``residue``: minimizer residue, sigma_xy += residue x loosen (the tolerance factor);
     ``stuck``: a residue that stays the same at every loosened tolerance and is gone at the
-    full one (a minimizer creeping in a flat landscape); fnorm = 1e-12 x loosen.
+    full one (a minimizer creeping in a flat landscape); fnorm = 1e-12 x loosen, or
+    ``stalled`` for a run that stops short of convergence.
     Records (from, to) of every step_to and the strain of every restore_state.
     """
 
     mu, kappa = 1.0, 0.0
 
     def __init__(self, network: Network, gamma_c: float, K_c: float, unconverged=None,
-                 residue: float = 0.0, stuck: float = 0.0):
+                 residue: float = 0.0, stuck: float = 0.0, stalled: float = 1e-11):
         self.network, self.gc, self.kc, self.residue = network, gamma_c, K_c, residue
-        self.stuck = stuck
+        self.stuck, self.stalled = stuck, stalled
         self.unconverged = dict(unconverged or {})
         self._gamma, self.steps, self.restored, self._left = 0.0, [], [], 0
         self.loosens: list[float] = []
@@ -49,8 +50,10 @@ class Analytic:
         self._left -= 1
         s = (1 if self._gamma >= 0 else -1) * self.kc * max(abs(self._gamma) - self.gc, 0.0)
         s += self.residue * loosen + (self.stuck if loosen > 1 else 0.0)
+        converged = self._left < 0
+        f = 1e-12 * loosen if converged else self.stalled
         return StepResult(self._gamma, 0.5 * s * s, (0.0, 0.0, 0.0, s, 0.0, 0.0), 7, 8,
-                          1e-12 * loosen, 1e-12 * loosen, "exact", self._left < 0)
+                          f, f, "exact", converged)
 
     def relax(self, loosen: float = 1.0) -> StepResult:
         self.loosens.append(loosen)
@@ -168,10 +171,24 @@ def test_unconverged_steps_are_retried_then_refused(small):
     assert f"round-off floor ~{force_floor(small, 1.0):.1g} of this network" in str(err.value)
 
 
+def test_unconverged_sweep_state_with_resolved_stress_is_kept(small):
+    """sigma_xy = 0.1 x 1.78e-3 at the third sweep point, fnorm 1e-11: 1000 fnorm / l is far
+    below it, so the state is kept as it is (no retries) and the sweep goes on."""
+    protocol = Protocol(retries=2, bisections=3, excess_min=1e-3)
+    run = run_sample(Analytic(small, 0.05, 0.1, unconverged={12: 5}), protocol)
+    assert run.critical[1].sweep_stop is None
+    sweep = run.table[(run.table["phase"] == "sweep") & (run.table["direction"] == 1)]
+    assert len(sweep) == len(protocol.excess_strains())
+    kept = sweep[~sweep["converged"]]
+    assert len(kept) == 1 and kept["runs"].iloc[0] == 1 and kept["fnorm"].iloc[0] == 1e-11
+    assert kept["excess"].iloc[0] == pytest.approx(protocol.excess_strains()[2], rel=1e-6)
+
+
 def test_unconverged_sweep_step_ends_that_sweep_and_keeps_the_rest(small):
     protocol = Protocol(retries=0, bisections=3, excess_min=1e-3)
-    # step_to 1-6 bracket (0.01 .. 0.06), 7-9 bisect, 10.. sweep the positive direction
-    run = run_sample(Analytic(small, 0.05, 0.1, unconverged={12: 1}), protocol)
+    # step_to 1-6 bracket (0.01 .. 0.06), 7-9 bisect, 10.. sweep the positive direction;
+    # fnorm 1e-6 of the unconverged state: 1000 fnorm / l exceeds its stress (not resolved)
+    run = run_sample(Analytic(small, 0.05, 0.1, unconverged={12: 1}, stalled=1e-6), protocol)
     pos, neg = run.critical[1], run.critical[-1]
     assert pos.sweep_stop.startswith("minimization at gamma = 0.05") and "(sweep)" in pos.sweep_stop
     assert neg.sweep_stop is None
@@ -179,7 +196,7 @@ def test_unconverged_sweep_step_ends_that_sweep_and_keeps_the_rest(small):
     assert (sweep["direction"] == 1).sum() == 2
     assert (sweep["direction"] == -1).sum() == len(protocol.excess_strains())
     assert pos.K_c == pytest.approx(0.1, rel=1e-9) and sorted(run.histograms) == [-1, 1]
-    first = run_sample(Analytic(small, 0.05, 0.1, unconverged={10: 1}), protocol)
+    first = run_sample(Analytic(small, 0.05, 0.1, unconverged={10: 1}, stalled=1e-6), protocol)
     assert np.isnan(first.critical[1].K_c) and sorted(first.histograms) == [-1]
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from lmpfiber import Box, Network, ParameterError
-from lmpfiber.reference import (ReferenceShear, energy, energy_and_gradient, gradient, hessian,
-                                newton_polish, stress)
+from lmpfiber.reference import (ReferenceShear, energy, energy_and_gradient, energy_change,
+                                gradient, hessian, newton_polish, stress)
 from lmpfiber.shear import sweep
 
 SQRT3 = np.sqrt(3.0)
@@ -256,11 +256,11 @@ def polish(net: Network, x0: np.ndarray, mu: float = 1.0):
         e, g = energy_and_gradient(x.reshape(shape), *args_of(net), mu)
         return e, g.ravel()
 
-    def noise(x, e):
-        return 64 * np.finfo(float).eps * (abs(e) + 1.0)
+    def change(x, step):
+        return energy_change(x.reshape(shape), *args_of(net), step.reshape(shape), mu)
 
     return newton_polish(x0.ravel(), fun, lambda x: hessian(x.reshape(shape), *args_of(net), mu),
-                         noise, dim=net.dim, gtol=1e-12, maxiter=500, shift_floor=1e-12,
+                         change, dim=net.dim, gtol=1e-12, maxiter=500, shift_floor=1e-12,
                          radius=0.1)
 
 
@@ -312,3 +312,24 @@ def test_shifted_hessian_inertia_and_solve():
     assert k == pytest.approx(round(k)) and shift > -lowest >= shift / 8
     again = _ShiftedHessian(2 * h, 1e-6, order)  # reused order, same pattern
     assert again.order is order and again.factor(-2 * lowest * 1.01) is not None
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_energy_change_is_exact_where_the_difference_of_totals_is_not(dim):
+    """E(x + p) - E(x): equal to the difference of totals for a large step; for a tiny step on
+    a stressed network equal to g.p + p.H.p / 2 (exact to O(|p|^3) ~ 1e-33), which the
+    difference of totals misses by its round-off."""
+    net = random_network(dim, seed=3)
+    x = net.positions
+    rng = np.random.default_rng(4)
+    big = 1e-2 * rng.standard_normal(x.shape)
+    de, tol = energy_change(x, *args_of(net), big)
+    assert de == pytest.approx(energy(x + big, *args_of(net)) - energy(x, *args_of(net)),
+                               rel=1e-10)
+    tiny = 1e-11 * rng.standard_normal(x.shape)
+    g = gradient(x, *args_of(net)).ravel()
+    quadratic = g @ tiny.ravel() + 0.5 * tiny.ravel() @ (hessian(x, *args_of(net)) @ tiny.ravel())
+    de, tol = energy_change(x, *args_of(net), tiny)
+    assert abs(de - quadratic) <= 1e-6 * abs(quadratic) and tol < 1e-6 * abs(quadratic)
+    total = energy(x + tiny, *args_of(net)) - energy(x, *args_of(net))
+    assert abs(total - quadratic) > abs(de - quadratic)

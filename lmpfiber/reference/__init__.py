@@ -8,9 +8,11 @@ positions from LAMMPS); :mod:`.bending` the exact bending terms.
 
 from .bending import (bending_energy, bending_gradient, bending_hessian, bending_stress,
                       deflections)
-from .energy import bond_geometry, energy, energy_and_gradient, gradient, hessian, stress
+from .energy import (bond_geometry, energy, energy_and_gradient, energy_change, gradient, hessian,
+                     stress)
 from .engine import ReferenceShear, ReferenceState, newton_polish, objective, polish_bonds
 
 __all__ = ["bending_energy", "bending_gradient", "bending_hessian", "bending_stress",
-           "deflections", "bond_geometry", "energy", "energy_and_gradient", "gradient", "hessian", "stress",
+           "deflections", "bond_geometry", "energy", "energy_and_gradient", "energy_change", "gradient",
+           "hessian", "stress",
            "ReferenceShear", "ReferenceState", "newton_polish", "objective", "polish_bonds"]

@@ -64,6 +64,27 @@ def energy_and_gradient(positions: np.ndarray, box: Box, bonds: np.ndarray,
             _gradient(len(positions), bonds, r, length, rest_lengths, mu))
 
 
+def energy_change(positions: np.ndarray, box: Box, bonds: np.ndarray,
+                  rest_lengths: np.ndarray, step: np.ndarray, mu: float = MU
+                  ) -> tuple[float, float]:
+    """Energy change E(x + step) - E(x) without the cancellation of subtracting two totals,
+    and its round-off (energy units). ``step`` (N, dim) is a node displacement smaller than
+    half a box period.
+
+    Each bond's length change comes from its vector change dr = step_j - step_i as
+    dl = dr . (2 r + dr) / (l + l'), its energy change as mu/(2 l0) dl (2 (l - l0) + dl). The
+    difference of totals loses eps x (coordinate size) x sum |t| (W = 50, stressed sweep
+    state: ~1e-17, the decrease of a Newton step at force 2-norm 1e-8), which this avoids:
+    its round-off is eps x sum |dE_b| (x 64 allowance)."""
+    r, length = bond_geometry(positions, box, bonds)
+    s = np.asarray(step, dtype=float)
+    dr = s[bonds[:, 1]] - s[bonds[:, 0]]
+    new = np.linalg.norm(r + dr, axis=1)
+    dl = np.einsum("ba,ba->b", dr, 2.0 * r + dr) / (length + new)
+    de = 0.5 * mu / np.asarray(rest_lengths, dtype=float) * dl * (2.0 * (length - rest_lengths) + dl)
+    return float(de.sum()), 64.0 * float(np.finfo(float).eps) * float(np.abs(de).sum())
+
+
 def hessian(positions: np.ndarray, box: Box, bonds: np.ndarray, rest_lengths: np.ndarray,
             mu: float = MU) -> sp.csr_matrix:
     """Exact Hessian d2E/dx dx, sparse (N*dim, N*dim), rows/columns in ``x.ravel()`` order.

@@ -18,14 +18,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
-from ..conventions import MU, SHEAR_TILT, bond_tension
+from ..conventions import MU, SHEAR_TILT
 from ..errors import ConvergenceError, check_integer, check_range
 from ..network import Box, Network
 from ..observables import strained_box
 from ..shear import StepResult, check_loosen
 from ..bending import bending_triplets
 from .bending import bending_energy, bending_gradient, bending_hessian, bending_stress
-from .energy import bond_geometry, energy_and_gradient, hessian, stress
+from .energy import energy_and_gradient, energy_change, hessian, stress
 
 #: Trust radius bounds of the Newton polish, in units of its initial radius.
 _RADIUS_MIN, _RADIUS_MAX = 1e-14, 10.0
@@ -35,7 +35,7 @@ _SHIFT_ITERATIONS = 10
 _SHIFT_FLOOR = 1e-12
 #: Step halvings of the negative-curvature search.
 _NC_HALVINGS = 20
-#: Energy round-off allowance, in units of eps * (|E| + sum |t| l).
+#: Round-off allowance of a bending energy change, in units of eps * |E_bend|.
 _NOISE = 64.0
 
 
@@ -111,7 +111,7 @@ class ReferenceShear:
         gtol = self.gtol * check_loosen(loosen)
         args = (box, net.bonds, net.rest_lengths, mu)
         bend = (box, self._triplets, self._k_bend) if self.kappa > 0 else None
-        fun, hess, noise = objective(net, box, mu, bend)
+        fun, hess, change = objective(net, box, mu, bend)
 
         l0_min = float(net.rest_lengths.min(initial=np.inf))
         # single-threaded BLAS: the many tiny L-BFGS updates are far slower with thread pools
@@ -120,7 +120,7 @@ class ReferenceShear:
                               options={"maxiter": self.maxiter, "maxfun": 2 * self.maxiter,
                                        "maxcor": 30, "ftol": 0.0, "gtol": gtol})
             x, iterations, evaluations, stop = newton_polish(
-                res.x, fun, hess, noise, dim=net.dim,
+                res.x, fun, hess, change, dim=net.dim,
                 gtol=gtol, maxiter=self.newton_maxiter,
                 shift_floor=_SHIFT_FLOOR * mu / l0_min, radius=0.1 * l0_min)
         self._x = x.reshape(shape)
@@ -138,10 +138,12 @@ class ReferenceShear:
 
 def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
               ) -> tuple[Callable, Callable, Callable]:
-    """``(fun, hess, noise)`` of a network at fixed ``box`` on flat positions (N*dim,):
+    """``(fun, hess, change)`` of a network at fixed ``box`` on flat positions (N*dim,):
     ``fun(x) -> (E, dE/dx)`` (energy, force units), ``hess(x)`` the exact sparse Hessian
-    (energy/length^2) and ``noise(x, E)`` the round-off of E, as :func:`newton_polish` takes
-    them. ``bend = (box, triplets, k)`` adds the exact bending terms of :mod:`.bending`."""
+    (energy/length^2) and ``change(x, step) -> (E(x + step) - E(x), its round-off)``, the
+    bond part by :func:`.energy.energy_change` (no difference of totals), as
+    :func:`newton_polish` takes them. ``bend = (box, triplets, k)`` adds the exact bending
+    terms of :mod:`.bending` (their change as a difference, round-off 64 eps |E_bend|)."""
     shape = (network.n_nodes, network.dim)
     args = (box, network.bonds, network.rest_lengths, mu)
 
@@ -156,12 +158,15 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
         h = hessian(x.reshape(shape), *args)
         return h + bending_hessian(x.reshape(shape), *bend) if bend else h
 
-    def noise(x: np.ndarray, e: float) -> float:
-        length = bond_geometry(x.reshape(shape), box, network.bonds)[1]
-        scale = np.sum(np.abs(bond_tension(length, network.rest_lengths, mu)) * length)
-        return _NOISE * np.finfo(float).eps * (abs(e) + float(scale))
+    def change(x: np.ndarray, step: np.ndarray) -> tuple[float, float]:
+        de, tol = energy_change(x.reshape(shape), *args[:3], step.reshape(shape), mu)
+        if bend:
+            before = bending_energy(x.reshape(shape), *bend)
+            de += bending_energy((x + step).reshape(shape), *bend) - before
+            tol += _NOISE * np.finfo(float).eps * abs(before)
+        return de, tol
 
-    return fun, hess, noise
+    return fun, hess, change
 
 
 def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float = MU,
@@ -172,11 +177,11 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
     Used by the LAMMPS engine (``Minimizer(polish="newton")``) on positions gathered from it."""
     check_range("ftol", float(ftol), 0.0, lo_open=True)
     maxiter = check_integer("maxiter", maxiter, 1)
-    fun, hess, noise = objective(network, box, mu)
+    fun, hess, change = objective(network, box, mu)
     l0_min = float(network.rest_lengths.min(initial=np.inf))
     with threadpool_limits(limits=1, user_api="blas"):
         x, iterations, evaluations, stop = newton_polish(
-            np.asarray(positions, dtype=float).ravel(), fun, hess, noise, dim=network.dim,
+            np.asarray(positions, dtype=float).ravel(), fun, hess, change, dim=network.dim,
             gtol=float(ftol), maxiter=maxiter, shift_floor=_SHIFT_FLOOR * mu / l0_min,
             radius=0.1 * l0_min, order_norm=2)
     return x.reshape(network.n_nodes, network.dim), iterations, evaluations, stop
@@ -184,7 +189,8 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
 
 def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
                   hess: Callable[[np.ndarray], sp.spmatrix],
-                  noise: Callable[[np.ndarray, float], float], *, dim: int, gtol: float,
+                  change: Callable[[np.ndarray, np.ndarray], tuple[float, float]], *,
+                  dim: int, gtol: float,
                   maxiter: int, shift_floor: float, radius: float, order_norm: float = np.inf
                   ) -> tuple[np.ndarray, int, int, str]:
     """Trust-region Newton minimization to ||g|| < gtol; returns (x, iterations, evaluations,
@@ -192,7 +198,7 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     2-norm of the global force vector.
 
     x is flat (N*dim,); ``fun(x) -> (E, g)``, ``hess(x)`` the sparse Hessian and
-    ``noise(x, E)`` the round-off of E. The step solves (H + s I) p = -g by sparse LU, with
+    ``change(x, step)`` the energy change of a step and its round-off. The step solves (H + s I) p = -g by sparse LU, with
     the shift s >= shift_floor chosen so that H + s I is positive definite and |p| is about
     the trust radius (More-Sorensen, Nocedal & Wright Alg. 4.3); the floor regularizes the
     floppy (zero) modes, and uniform translations are projected out of p. The radius starts
@@ -200,7 +206,7 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     round-off a step is accepted when it lowers |g|; if it does not and H has an eigenvalue
     below -shift_floor (a saddle), the lowest eigenvector is followed downhill instead.
     """
-    e, g = fun(x)
+    g = fun(x)[1]
     delta, iterations, evaluations, h, order = radius, 0, 1, None, None
     while True:
         if np.linalg.norm(g, ord=order_norm) < gtol:
@@ -217,28 +223,27 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
         step = _trust_region_step(h, g, delta, dim)
         size = float(np.linalg.norm(step))
         predicted = float(g @ step + 0.5 * step @ (h.matrix @ step))
-        e_new, g_new = fun(x + step)
+        g_new = fun(x + step)[1]
+        de, tol = change(x, step)
         evaluations += 1
-        tol = noise(x, e)
-        in_noise = abs(e_new - e) <= tol or predicted >= 0.0
+        in_noise = abs(de) <= tol or predicted >= 0.0
         if in_noise:
             accept = np.linalg.norm(g_new) < np.linalg.norm(g)
             rho = 1.0 if accept else 0.0
         else:
-            rho = (e_new - e) / predicted
+            rho = de / predicted
             accept = rho > 0.1
         if rho < 0.25:
             delta = 0.25 * size
         elif rho > 0.75 and size > 0.9 * delta:
             delta = min(2.0 * delta, _RADIUS_MAX * radius)
         if accept:
-            x, e, g, h = x + step, e_new, g_new, None
+            x, g, h = x + step, g_new, None
         elif in_noise and h.positive_definite()[0] > shift_floor:
-            x_nc, e_nc, g_nc, n_eval = _follow_negative_curvature(x, e, g, h, fun, tol, dim,
-                                                                  radius)
+            x_nc, g_nc, n_eval = _follow_negative_curvature(x, g, h, fun, change, dim, radius)
             evaluations += n_eval
             if x_nc is not None:
-                x, e, g, h, delta = x_nc, e_nc, g_nc, None, radius
+                x, g, h, delta = x_nc, g_nc, None, radius
 
 
 class _ShiftedHessian:
@@ -323,12 +328,13 @@ def _drop_translation(step: np.ndarray, dim: int) -> np.ndarray:
     return (step - step.mean(axis=0)).ravel()
 
 
-def _follow_negative_curvature(x: np.ndarray, e: float, g: np.ndarray, h: _ShiftedHessian,
+def _follow_negative_curvature(x: np.ndarray, g: np.ndarray, h: _ShiftedHessian,
                                fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
-                               tol: float, dim: int, max_move: float):
+                               change: Callable[[np.ndarray, np.ndarray], tuple[float, float]],
+                               dim: int, max_move: float):
     """Backtracking search along the lowest eigenvector of H, downhill, first node move
-    ``max_move``: (x, E, g, evaluations) of the first point lowering E by more than ``tol``,
-    or (None, None, None, evaluations)."""
+    ``max_move``: (x, g, evaluations) of the first point lowering E by more than the
+    round-off of the change, or (None, None, evaluations)."""
     shift, solve = h.positive_definite()
     n = h.matrix.shape[0]
     v0 = np.random.default_rng(0).standard_normal(n)
@@ -338,8 +344,8 @@ def _follow_negative_curvature(x: np.ndarray, e: float, g: np.ndarray, h: _Shift
     v *= -np.sign(v @ g) or 1.0
     alpha = max_move / np.abs(v).max()
     for evaluations in range(1, _NC_HALVINGS + 1):
-        e_new, g_new = fun(x + alpha * v)
-        if e_new < e - tol:
-            return x + alpha * v, e_new, g_new, evaluations
+        de, tol = change(x, alpha * v)
+        if de < -tol:
+            return x + alpha * v, fun(x + alpha * v)[1], evaluations
         alpha /= 2.0
-    return None, None, None, evaluations
+    return None, None, evaluations
