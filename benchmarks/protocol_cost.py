@@ -94,8 +94,8 @@ def main(argv: list[str] | None = None) -> None:
                              _logger(time.process_time()) if args.log else None)
         return
     print("| W | nodes | bonds | wall (s) | CPU (s) | bracketing (s) | bisection (s) | sweep (s) | "
-          "minimizations | iterations | gamma_c (+/-) | K_c (+/-) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|", flush=True)
+          "minimizations | iterations | gamma_c (+/-) | K_c (+/-) | peak RSS (MB) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|", flush=True)
     for W in args.W:
         net = triangular(W=W, z=args.z, seed=args.seed)
         t0, c0 = time.perf_counter(), time.process_time()
@@ -110,8 +110,8 @@ def main(argv: list[str] | None = None) -> None:
         K_c = " / ".join(f"{c[d].K_c:.4f}" if d in c else "-" for d in (1, -1))
         print(f"| {W} | {net.n_nodes} | {net.n_bonds} | {total:.1f} | {cpu:.1f} | "
               + " | ".join(f"{s:.1f}" for s in split)
-              + f" | {int(t['runs'].sum())} | {int(t['iterations'].sum())} | {gamma_c} | {K_c} |",
-              flush=True)
+              + f" | {int(t['runs'].sum())} | {int(t['iterations'].sum())} | {gamma_c} | {K_c} | "
+              f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} |", flush=True)
         for d, r in c.items():
             kept = int((~t["converged"] & (t["phase"] == "sweep") & (t["direction"] == d)).sum())
             print(f"direction {d:+d}: {kept} sweep states kept unconverged (stress resolved); "

@@ -201,8 +201,11 @@ def cmd_critical(args) -> None:
     from .protocol import critical_strain
     protocol = _protocol(args)
     net = read_data(args.data, dim=args.dim)
+    bar = _progress(1 + protocol.bisections + 2, Path(args.data).stem, args.quiet)
     with LammpsShear(net, minimizer=_minimizer(args), mu=args.mu) as sim:
-        result = critical_strain(sim, protocol, direction=-1 if args.negative else 1)
+        result = critical_strain(sim, protocol, direction=-1 if args.negative else 1,
+                                 on_step=_show(bar))
+    bar.close()
     print(json.dumps({"data": str(args.data), **result.as_dict()}))
 
 
@@ -234,13 +237,7 @@ def cmd_sample(args) -> None:
     n = len(protocol.excess_strains())
     per_direction = protocol.bisections + (2 + 2 * n if bending else n)
     bar = _progress(1 + int(bending) + 2 * per_direction, path.stem, args.quiet)
-
-    def show(row: dict) -> None:
-        if row["phase"] == "bracketing":
-            bar.total += 1
-        bar.set_postfix_str(f"{row['direction']:+d} {row['phase']} gamma={row['gamma']:.8g}",
-                            refresh=False)
-        bar.update(1)
+    show = _show(bar)
 
     engine = {"name": "lammps", "lammps_version": lammps_version(), "mu": args.mu,
               "minimizer": asdict(minimizer)}
@@ -289,6 +286,7 @@ def _add_protocol_commands(sub) -> None:
                    help="dimension (default: 2 when all atoms share one z)")
     _add_protocol(c)
     _add_minimizer(c, polish="newton")
+    c.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     c.set_defaults(func=cmd_critical)
 
     s = sub.add_parser("sample", help="generate a network, find gamma_c both ways, sweep from "
@@ -321,6 +319,18 @@ def _add_protocol_commands(sub) -> None:
 def _progress(total: int, desc: str, quiet: bool):
     from tqdm import tqdm
     return tqdm(total=total, desc=desc, disable=quiet or None, file=sys.stderr, leave=False)
+
+
+def _show(bar):
+    """Protocol ``on_step`` callback advancing ``bar`` by one relaxed state (bracketing
+    steps, whose number is not known ahead, add to its total)."""
+    def show(row: dict) -> None:
+        if row["phase"] == "bracketing":
+            bar.total += 1
+        bar.set_postfix_str(f"{row['direction']:+d} {row['phase']} gamma={row['gamma']:.8g}",
+                            refresh=False)
+        bar.update(1)
+    return show
 
 
 def build_parser() -> argparse.ArgumentParser:
