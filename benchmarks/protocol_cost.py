@@ -23,6 +23,7 @@ import resource
 import sys
 import time
 
+from lmpfiber.cli import parse_settle
 from lmpfiber.generators import triangular
 from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import PHASES, Protocol, run_sample
@@ -72,7 +73,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--min", dest="style", default="fire")
     ap.add_argument("--polish", default="newton", help="Minimizer.polish ('none': off)")
-    ap.add_argument("--settle", type=float, default=None, help="Protocol.settle (default off)")
+    ap.add_argument("--settle", type=parse_settle, default=None,
+                    help="Protocol.settle, a number or 'off' (default off)")
     ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
     ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
     ap.add_argument("--bracketing-only", action="store_true",

@@ -23,11 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from lmpfiber.cli import CLI_SETTLE, parse_settle
+
 STORE = Path(__file__).parent / "results" / "validation"
-
-
-def _settle(text: str) -> float | None:
-    return None if text.lower() in ("off", "none") else float(text)
 
 
 def one(W: int, seed: int, settle: float | None) -> dict:
@@ -75,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--W", type=int, default=50)
     ap.add_argument("--seeds", type=int, nargs="*", default=list(range(1, 11)))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--settle", type=_settle, default=0.25)
+    ap.add_argument("--settle", type=parse_settle, default=CLI_SETTLE)
     args = ap.parse_args(argv)
     STORE.mkdir(parents=True, exist_ok=True)
     todo = [s for s in args.seeds if not (STORE / f"W{args.W}_seed{s}.json").exists()]

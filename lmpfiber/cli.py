@@ -30,7 +30,7 @@ def _positive_float(name: str):
 CLI_SETTLE = 0.25
 
 
-def _settle(text: str) -> float | None:
+def parse_settle(text: str) -> float | None:
     """--settle: 'off' / 'none', or a number (checked by Protocol)."""
     if text.lower() in ("off", "none"):
         return None
@@ -181,7 +181,7 @@ def _add_protocol(p: argparse.ArgumentParser) -> None:
     p.add_argument("--per-decade", type=int, default=d.per_decade,
                    help=f"sweep points per decade (default {d.per_decade}); K_c comes from "
                         "the first two")
-    p.add_argument("--settle", type=_settle, default=CLI_SETTLE,
+    p.add_argument("--settle", type=parse_settle, default=CLI_SETTLE,
                    help="declare a bracketing/bisection trial rigid once its stress has "
                         f"settled, factor in (0, 1) (default {CLI_SETTLE:g}, measured faster "
                         "at equal gamma_c, see README); 'off': every trial converges")
