@@ -8,7 +8,7 @@ Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMM
 triangular network per size and prints a markdown table, one row as each size finishes. The
 split is wall time; CPU is the process time of the whole sample (LAMMPS runs in-process, one
 MPI rank), the better measure on a shared machine. ``--log`` prints one line per relaxed
-state to stderr (CPU seconds so far, phase, gamma, sigma_xy, rigid/settled, iterations), to see
+state to stderr (CPU seconds so far, phase, gamma, sigma_xy, rigid/settled, iterations, force 2-norm), to see
 where a long run spends its time. ``--bracketing-only`` stops each size at its first rigid
 bracketing state (positive shear) and prints that part's cost and the peak memory instead: it
 shows that a large network (W = 200) runs, where a whole sample would not fit the time.
@@ -33,7 +33,8 @@ def _logger(c0: float):
     def log(row: dict) -> None:
         print(f"{time.process_time() - c0:9.1f} s {row['direction']:+d} {row['phase']:10s} "
               f"gamma {row['gamma']:.10f} sigma_xy {row['sigma_xy']:+.3e} rigid {row['rigid']:d} "
-              f"settled {row['settled']:d} runs {row['runs']} iterations {row['iterations']}",
+              f"settled {row['settled']:d} runs {row['runs']} iterations {row['iterations']} "
+              f"fnorm {row['fnorm']:.2e}",
               file=sys.stderr, flush=True)
     return log
 

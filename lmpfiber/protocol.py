@@ -41,7 +41,8 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   s = +1 or -1 the direction; each direction has its own gamma_c. A sweep state that stops
   short of the force tolerance but whose stress is resolved (shear's sign,
   s sigma_s >= threshold + ``settle_margin`` f / l^(dim-1), as in the settled-rigidity test)
-  is kept as it is, its row ``converged = False``, and the sweep goes on from it: such
+  is kept as it is, its row ``converged = False`` and ``K`` NaN (K and K_c come from the
+  converged states), and the sweep goes on from it: such
   states exist (W = 50 seed 1, gamma_c- + 3.2e-4: sigma_xy = -8.3e-6, FIRE and Newton
   crawl at f ~ 5e-11 > ftol 1e-12 while sigma changes by < 3e-13; the descent left is a
   large, nearly free motion of non-load-bearing parts, Hessian eigenvalues ~ -5e-12), and
@@ -362,10 +363,14 @@ class _Runner:
             self._mark_excess(self.rows[first:], direction, gamma_c)
 
     def _modulus(self, rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:
-        """Set K = d sigma_s / d gamma on consecutive ``rows``; return their gamma, sigma_s."""
-        gam = np.array([r["gamma"] for r in rows])
-        sig = np.array([r[f"sigma_{self.component}"] for r in rows])
-        for r, K in zip(rows, differential_modulus(gam, sig)):
+        """Set K = d sigma_s / d gamma on the converged ones of consecutive ``rows`` (NaN on a
+        state kept unconverged, whose stress can be off by ~1 %); return their gamma, sigma_s."""
+        used = [r for r in rows if r["converged"]]
+        gam = np.array([r["gamma"] for r in used])
+        sig = np.array([r[f"sigma_{self.component}"] for r in used])
+        for r in rows:
+            r["K"] = float("nan")
+        for r, K in zip(used, differential_modulus(gam, sig)):
             r["K"] = float(K)
         return gam, sig
 

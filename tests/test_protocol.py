@@ -182,6 +182,9 @@ def test_unconverged_sweep_state_with_resolved_stress_is_kept(small):
     kept = sweep[~sweep["converged"]]
     assert len(kept) == 1 and kept["runs"].iloc[0] == 1 and kept["fnorm"].iloc[0] == 1e-11
     assert kept["excess"].iloc[0] == pytest.approx(protocol.excess_strains()[2], rel=1e-6)
+    assert np.isnan(kept["K"].iloc[0])  # K from the converged states only
+    assert np.allclose(sweep[sweep["converged"]]["K"], 0.1, rtol=1e-9)
+    assert run.critical[1].K_c == pytest.approx(0.1, rel=1e-9)
 
 
 def test_unconverged_sweep_step_ends_that_sweep_and_keeps_the_rest(small):
