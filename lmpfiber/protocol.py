@@ -51,8 +51,8 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   the rows relaxed so far are kept and ``CriticalStrain.sweep_stop`` holds the error.
 * **K_c = K at gamma_c+**: :func:`critical_modulus`, the first entry of
   :func:`lmpfiber.shear.differential_modulus` on the sweep, i.e. the one-sided first-order
-  difference (sigma_2 - sigma_1) / (gamma_2 - gamma_1) between the two converged sweep points nearest
-  gamma_c (Dgamma = 1e-6 and 1.33e-6 by default). It uses rigid states only, so the small
+  difference (sigma_2 - sigma_1) / (gamma_2 - gamma_1) between the two converged sweep points
+  nearest gamma_c (Dgamma = 1e-6 and 1.33e-6 by default). It uses rigid states only, so the small
   error of gamma_c does not enter; its bias is K(Dgamma ~ 1e-6) - K_c ~ (1e-6)^f.
 * **Observables** of every relaxed state (one table row each): E, stresses, bond-force
   participation psi (:func:`lmpfiber.observables.participation`; a floppy state has psi = 0,
