@@ -7,13 +7,15 @@
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
 split is wall time; CPU is the process time of the whole sample (LAMMPS runs in-process, one
-MPI rank), the better measure on a shared machine. ``--log`` prints one line per relaxed
-state to stderr (CPU seconds so far, phase, gamma, sigma_xy, rigid/settled, iterations, force 2-norm), to see
-where a long run spends its time. ``--bracketing-only`` stops each size at its first rigid
-bracketing state (positive shear) and prints that part's cost and the peak memory instead: it
-shows that a large network (W = 200) runs, where a whole sample would not fit the time.
-``--direction`` runs one shear direction only (each starts from the relaxed gamma = 0 state, so
-the two directions of a large sample can run as two processes; their CPU times add up).
+MPI rank), the better measure on a shared machine; peak RSS is the process's so far (sizes
+run in the order given). ``--log`` prints one line per relaxed state to stderr (CPU seconds
+so far, phase, gamma, sigma_xy, rigid/settled, iterations, force 2-norm), to see where a
+long run spends its time. ``--bracketing-only`` stops each size at its first rigid
+bracketing state (of ``--direction``, default +1) and prints that part's cost and the peak
+memory instead: it shows that a large network (W = 200) runs, where a whole sample would not
+fit the time. ``--direction`` runs one shear direction only (each starts from the relaxed
+gamma = 0 state, so the two directions of a large sample can run as two processes; their
+CPU times add up).
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ class _FirstRigid(Exception):
     """Raised by the --bracketing-only step callback at the first rigid state."""
 
 
-def _bracketing_only(W: int, net, minimizer: Minimizer, protocol: Protocol, log) -> None:
+def _bracketing_only(W: int, net, minimizer: Minimizer, protocol: Protocol, log,
+                     direction: int) -> None:
     rows: list[dict] = []
 
     def step(row: dict) -> None:
@@ -56,7 +59,7 @@ def _bracketing_only(W: int, net, minimizer: Minimizer, protocol: Protocol, log)
     t0, c0 = time.perf_counter(), time.process_time()
     with LammpsShear(net, minimizer=minimizer) as sim:
         try:
-            run_sample(sim, protocol, directions=(1,), on_step=step)
+            run_sample(sim, protocol, directions=(direction,), on_step=step)
         except _FirstRigid:
             pass
         ftol = sim.ftol
@@ -79,7 +82,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
     ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
     ap.add_argument("--bracketing-only", action="store_true",
-                    help="stop at the first rigid bracketing state (positive shear)")
+                    help="stop at the first rigid bracketing state (of --direction, default +1)")
     ap.add_argument("--direction", type=int, choices=(1, -1), default=None,
                     help="one shear direction only (default both)")
     args = ap.parse_args(argv)
@@ -94,10 +97,11 @@ def main(argv: list[str] | None = None) -> None:
         for W in args.W:
             net = triangular(W=W, z=args.z, seed=args.seed)
             _bracketing_only(W, net, minimizer, protocol,
-                             _logger(time.process_time()) if args.log else None)
+                             _logger(time.process_time()) if args.log else None,
+                             args.direction or 1)
         return
     print("| W | nodes | bonds | wall (s) | CPU (s) | bracketing (s) | bisection (s) | sweep (s) | "
-          "minimizations | iterations | gamma_c (+/-) | K_c (+/-) | peak RSS (MB) |")
+          "minimizations | iterations | gamma_c (+/-) | K_c (+/-) | peak RSS so far (MB) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|", flush=True)
     for W in args.W:
         net = triangular(W=W, z=args.z, seed=args.seed)

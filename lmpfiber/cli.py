@@ -202,10 +202,12 @@ def cmd_critical(args) -> None:
     protocol = _protocol(args)
     net = read_data(args.data, dim=args.dim)
     bar = _progress(1 + protocol.bisections + 2, Path(args.data).stem, args.quiet)
-    with LammpsShear(net, minimizer=_minimizer(args), mu=args.mu) as sim:
-        result = critical_strain(sim, protocol, direction=-1 if args.negative else 1,
-                                 on_step=_show(bar))
-    bar.close()
+    try:
+        with LammpsShear(net, minimizer=_minimizer(args), mu=args.mu) as sim:
+            result = critical_strain(sim, protocol, direction=-1 if args.negative else 1,
+                                     on_step=_show(bar))
+    finally:
+        bar.close()
     print(json.dumps({"data": str(args.data), **result.as_dict()}))
 
 

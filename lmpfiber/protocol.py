@@ -7,7 +7,9 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   minimizations are tested: a step that stops short of the engine's force tolerance is
   continued with up to ``retries`` further ``relax()`` calls from where it stopped (same
   settings); if it still has not converged, :class:`~lmpfiber.errors.ConvergenceError` is
-  raised, so residue of an unfinished minimization is never taken for rigidity or floppiness.
+  raised, so residue of an unfinished minimization is never taken for rigidity or floppiness
+  (sweep states, which are not classified, are kept when their stress is resolved, see
+  Sweep).
   The threshold biases gamma_c by about threshold / K_c towards the rigid side (1e-7 for
   the defaults and K_c ~ 0.01).
 * **Settled rigidity** (``settle``, bracketing and bisection trials only). Near gamma_c a rigid
@@ -29,7 +31,8 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   the full tolerance. The table marks settled
   rows (``settled``, their ``converged`` refers to the rung). Off by default (``settle=None``:
   every trial converges); the saving and the agreement with full convergence are measured in
-  ``benchmarks/results/settled_rigidity.md``. The states of the sweep are always converged.
+  ``benchmarks/results/settled_rigidity.md``. The states of the sweep are not settled: they
+  converge to the full tolerance (or are kept with resolved stress, see Sweep).
 * **Bracketing.** From the relaxed gamma = 0 state, step-wise shear by ``dgamma`` (sign =
   direction) until the first rigid state gamma_R; the step before is gamma_F.
 * **Bisection.** ``bisections`` times: restore the last floppy configuration (positions and
@@ -97,13 +100,18 @@ class Protocol:
     threshold   rigidity threshold on |sigma_s| (energy/length^dim, mu = 1 units)
     bisections  number of bisection steps (>= 1)
     gamma_max   bracketing gives up beyond |gamma| = gamma_max
-    retries     extra ``relax()`` calls for a step that did not converge (>= 0)
+    retries     extra ``relax()`` calls for a step that did not converge (>= 0; none for a
+                sweep state kept with resolved stress)
     excess_min, excess_max, per_decade  sweep grid Dgamma = gamma - gamma_c (log-spaced)
     psi_tol     relative tolerance of the participation ratio psi
     settle      settled-rigidity factor in (0, 1) (module docstring), None: off
     settle_rungs  first rung of the settled-rigidity ladder, 10^settle_rungs x the engine's
                 force tolerance (>= 2: the test compares two rungs)
-    settle_margin  residue margin of the settled-rigidity test (>= 0, module docstring)
+    settle_margin  residue margin of the settled-rigidity test and of the resolved stress of
+                a kept sweep state (>= 0, module docstring)
+    keep_resolved  keep a sweep state that stops short of the force tolerance when its stress
+                is resolved (module docstring, Sweep); False: it is retried and, still
+                unconverged, ends the sweep
     """
 
     dgamma: float = 0.01
@@ -118,6 +126,7 @@ class Protocol:
     settle: float | None = None
     settle_rungs: int = 5
     settle_margin: float = 1000.0
+    keep_resolved: bool = True
 
     def __post_init__(self):
         check_range("dgamma", float(self.dgamma), 0.0, lo_open=True)
@@ -139,6 +148,9 @@ class Protocol:
         check_integer("settle_rungs", self.settle_rungs, 2)
         check_range("settle_margin", float(self.settle_margin), 0.0, hi=float("inf"),
                     hi_open=True)
+        if not isinstance(self.keep_resolved, bool):
+            raise ParameterError("keep_resolved", f"must be True or False, got "
+                                                  f"{self.keep_resolved!r}")
 
     def excess_strains(self) -> np.ndarray:
         """Sweep grid Dgamma: log-spaced from excess_min to excess_max (both included), about
@@ -163,7 +175,8 @@ class CriticalStrain:
                     or a state just above gamma_c whose stress is still below the threshold)
     seconds         wall time per phase (bracketing, bisection, sweep)
     sweep_stop      None if the sweep reached excess_max; else the ConvergenceError that ended
-                    it (its rows so far are kept; K_c is NaN if fewer than two points)
+                    it (its rows so far are kept; K_c is NaN with fewer than two converged
+                    points)
     """
 
     direction: int
@@ -210,7 +223,8 @@ class _Runner:
         """Shear to ``gamma`` (None: stay) and relax; retry; record a row; return (step, rigid).
         ``settle``: a trial, which may be declared rigid once its stress has settled.
         ``resolved``: a sweep state, kept unconverged (no retries) when its stress is
-        resolved (:meth:`_resolved`)."""
+        resolved (:meth:`_resolved`) and the protocol's ``keep_resolved`` is on."""
+        resolved = resolved and self.p.keep_resolved
         start, start_gamma = self.engine.positions(), self.engine.gamma
         step, settled, runs = None, False, 0
         if settle and self.p.settle is not None:
@@ -288,10 +302,13 @@ class _Runner:
             previous = (sigma, step.fnorm)
         return step, False, runs
 
-    def direction(self, direction: int, excess: np.ndarray) -> tuple[CriticalStrain, np.ndarray]:
-        """Bracket, bisect and sweep one direction from the current (gamma = 0) state.
+    def direction(self, direction: int, excess: np.ndarray, enough: int | None = None
+                  ) -> tuple[CriticalStrain, np.ndarray]:
+        """Bracket, bisect and sweep one direction from the current (gamma = 0) state; the
+        sweep stops early once ``enough`` of its states converged (None: all of ``excess``).
 
-        Returns the result and the bond tensions at the first sweep point (gamma_c+)."""
+        Returns the result and the bond tensions at the first converged sweep point
+        (gamma_c+)."""
         p, eng = self.p, self.engine
         first_row = len(self.rows)
         seconds = dict.fromkeys(PHASES, 0.0)
@@ -332,14 +349,20 @@ class _Runner:
         eng.restore_state(floppy)
         sweep_start = len(self.rows)
         at_critical, sweep_stop = None, None
+        converged = 0
         for d in excess:
             try:
-                self.relaxed(gamma_c + direction * float(d), "sweep", direction, resolved=True)
+                step, _ = self.relaxed(gamma_c + direction * float(d), "sweep", direction,
+                                       resolved=True)
             except ConvergenceError as err:  # gamma_c and the states relaxed so far stand
                 sweep_stop = str(err)
                 break
-            if at_critical is None:
-                at_critical = self.forces
+            if step.converged:
+                converged += 1
+                if at_critical is None:
+                    at_critical = self.forces
+                if enough is not None and converged >= enough:
+                    break
         seconds["sweep"] = time.perf_counter() - t0
         gam, sig = self._modulus(self.rows[sweep_start:])
         self._mark_excess(self.rows[first_row:], direction, gamma_c)
@@ -430,14 +453,14 @@ def _each_direction(runner: _Runner, directions: tuple[int, ...],
 def critical_strain(engine: ShearEngine, protocol: Protocol = Protocol(), *,
                     direction: int = 1, on_step: Callable[[dict], None] | None = None
                     ) -> CriticalStrain:
-    """gamma_c, bracket and K_c of one direction; the sweep is cut to its first two points
-    (all K_c needs). ``engine`` must hold the undeformed network (gamma = 0)."""
+    """gamma_c, bracket and K_c of one direction; the sweep stops at its first two converged
+    points (all K_c needs). ``engine`` must hold the undeformed network (gamma = 0)."""
     return _critical_strains(_Runner(engine, protocol, on_step), (direction,))[direction]
 
 
 def _critical_strains(runner: _Runner, directions: tuple[int, ...]) -> dict[int, CriticalStrain]:
-    excess = runner.p.excess_strains()[:2]
-    return _each_direction(runner, directions, lambda d: runner.direction(d, excess)[0])
+    excess = runner.p.excess_strains()
+    return _each_direction(runner, directions, lambda d: runner.direction(d, excess, 2)[0])
 
 
 @dataclass(frozen=True)
@@ -465,8 +488,9 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
 
     Table columns: direction (0 for the initial state), phase (initial, bracketing,
     bisection, sweep), gamma, gamma_c, excess = direction (gamma - gamma_c), energy,
-    sigma_xx .. sigma_yz, K (sweep rows; :func:`lmpfiber.shear.differential_modulus` per
-    direction), the minimizer's iterations, evaluations, fnorm, fmax, stop, converged, runs
+    sigma_xx .. sigma_yz, K (converged sweep rows, :func:`lmpfiber.shear.differential_modulus`
+    per direction; NaN elsewhere), the minimizer's iterations, evaluations, fnorm, fmax, stop,
+    converged (False on a sweep state kept with resolved stress), runs
     (minimizer runs: 1 + retries used, plus the rungs of a settled-rigidity ladder), settled
     (rigid by settled stress, not converged to the full tolerance), rigid, psi, M1, M2, M3,
     step_dgamma (strain of the step that made the state) and dGamma (its differential

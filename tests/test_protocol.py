@@ -24,7 +24,7 @@ class Analytic:
     ``residue``: minimizer residue, sigma_xy += residue x loosen (the tolerance factor);
     ``stuck``: a residue that stays the same at every loosened tolerance and is gone at the
     full one (a minimizer creeping in a flat landscape); fnorm = 1e-12 x loosen, or
-    ``stalled`` for a run that stops short of convergence.
+    ``stalled`` for a run that stops short of convergence, whose stress is off by +1e-6.
     Records (from, to) of every step_to and the strain of every restore_state.
     """
 
@@ -52,6 +52,7 @@ class Analytic:
         s += self.residue * loosen + (self.stuck if loosen > 1 else 0.0)
         converged = self._left < 0
         f = 1e-12 * loosen if converged else self.stalled
+        s += 0.0 if converged else 1e-6
         return StepResult(self._gamma, 0.5 * s * s, (0.0, 0.0, 0.0, s, 0.0, 0.0), 7, 8,
                           f, f, "exact", converged)
 
@@ -171,20 +172,31 @@ def test_unconverged_steps_are_retried_then_refused(small):
     assert f"round-off floor ~{force_floor(small, 1.0):.1g} of this network" in str(err.value)
 
 
-def test_unconverged_sweep_state_with_resolved_stress_is_kept(small):
-    """sigma_xy = 0.1 x 1.78e-3 at the third sweep point, fnorm 1e-11: 1000 fnorm / l is far
-    below it, so the state is kept as it is (no retries) and the sweep goes on."""
+@pytest.mark.parametrize("point", [0, 2])
+def test_unconverged_sweep_state_with_resolved_stress_is_kept(small, point):
+    """sigma_xy ~ 0.1 x 1e-3 at a sweep point (first or third), fnorm 1e-11: 1000 fnorm / l is
+    far below it, so the state is kept as it is (no retries) and the sweep goes on; K and K_c
+    come from the converged states (the kept one's stress is off by 1e-6, which would show)."""
     protocol = Protocol(retries=2, bisections=3, excess_min=1e-3)
-    run = run_sample(Analytic(small, 0.05, 0.1, unconverged={12: 5}), protocol)
+    # step_to 1-6 bracket (0.01 .. 0.06), 7-9 bisect, 10.. sweep the positive direction
+    run = run_sample(Analytic(small, 0.05, 0.1, unconverged={10 + point: 5}), protocol)
     assert run.critical[1].sweep_stop is None
     sweep = run.table[(run.table["phase"] == "sweep") & (run.table["direction"] == 1)]
     assert len(sweep) == len(protocol.excess_strains())
     kept = sweep[~sweep["converged"]]
     assert len(kept) == 1 and kept["runs"].iloc[0] == 1 and kept["fnorm"].iloc[0] == 1e-11
-    assert kept["excess"].iloc[0] == pytest.approx(protocol.excess_strains()[2], rel=1e-6)
-    assert np.isnan(kept["K"].iloc[0])  # K from the converged states only
+    assert kept["excess"].iloc[0] == pytest.approx(protocol.excess_strains()[point], rel=1e-6)
+    assert np.isnan(kept["K"].iloc[0])
     assert np.allclose(sweep[sweep["converged"]]["K"], 0.1, rtol=1e-9)
-    assert run.critical[1].K_c == pytest.approx(0.1, rel=1e-9)
+    assert run.critical[1].K_c == pytest.approx(0.1, rel=1e-9) and 1 in run.histograms
+    # critical_strain sweeps on to two converged points
+    eng = Analytic(small, 0.05, 0.1, unconverged={10 + point: 5})
+    assert critical_strain(eng, protocol).K_c == pytest.approx(0.1, rel=1e-9)
+    assert len(eng.steps) == 9 + 2 + (point == 0)
+    # keep_resolved=False: retried, still unconverged, the sweep ends there
+    strict = run_sample(Analytic(small, 0.05, 0.1, unconverged={10 + point: 5}),
+                        Protocol(retries=2, bisections=3, excess_min=1e-3, keep_resolved=False))
+    assert "(sweep) not converged after 3 runs" in strict.critical[1].sweep_stop
 
 
 def test_unconverged_sweep_step_ends_that_sweep_and_keeps_the_rest(small):
@@ -218,6 +230,7 @@ def test_rigid_at_zero_and_never_rigid_are_errors(small):
     ({"gamma_max": 0.001}, "gamma_max"), ({"retries": -1}, "retries"),
     ({"excess_min": 0.0}, "excess_min"), ({"excess_max": 1e-7}, "excess_max"),
     ({"per_decade": 0}, "per_decade"), ({"psi_tol": -0.1}, "psi_tol"),
+    ({"keep_resolved": 1}, "keep_resolved"),
     ({"bisections": 5, "excess_min": 1e-4}, "excess_min"), ({"settle": 1.0}, "settle"),
     ({"settle": 0.0}, "settle"), ({"settle_rungs": 1}, "settle_rungs"),
     ({"settle_margin": float("inf")}, "settle_margin"), ({"settle_margin": -1}, "settle_margin")])

@@ -7,7 +7,7 @@ import pytest
 
 from lmpfiber import Box, Network, ParameterError
 from lmpfiber.reference import (ReferenceShear, energy, energy_and_gradient, energy_change,
-                                gradient, hessian, newton_polish, stress)
+                                gradient, hessian, newton_polish, objective, stress)
 from lmpfiber.shear import sweep
 
 SQRT3 = np.sqrt(3.0)
@@ -330,6 +330,24 @@ def test_energy_change_is_exact_where_the_difference_of_totals_is_not(dim):
     g = gradient(x, *args_of(net)).ravel()
     quadratic = g @ tiny.ravel() + 0.5 * tiny.ravel() @ (hessian(x, *args_of(net)) @ tiny.ravel())
     de, tol = energy_change(x, *args_of(net), tiny)
-    assert abs(de - quadratic) <= 1e-6 * abs(quadratic) and tol < 1e-6 * abs(quadratic)
+    assert abs(de - quadratic) <= tol and tol < 1e-6 * abs(quadratic)
     total = energy(x + tiny, *args_of(net)) - energy(x, *args_of(net))
     assert abs(total - quadratic) > abs(de - quadratic)
+
+
+def test_objective_change_with_bending_matches_the_difference_of_totals():
+    """``objective(...)``'s change on a network with bending terms: the bond part exact, the
+    bending part a difference, both within the returned round-off of fun(x + p) - fun(x)."""
+    rng = np.random.default_rng(5)
+    net = random_network(2, seed=5)
+    triplets = np.array([[i, j, k] for i, j, k in rng.integers(0, net.n_nodes, (20, 3))
+                         if len({i, j, k}) == 3])
+    k = rng.uniform(0.5, 2.0, len(triplets))
+    fun, _, change = objective(net, net.box, 1.3, (net.box, triplets, k))
+    x = net.positions.ravel()
+    step = 1e-3 * rng.standard_normal(x.shape)
+    de, tol = change(x, step)
+    exact = fun(x + step)[0] - fun(x)[0]
+    assert abs(de - exact) <= tol < 1e-6 * abs(exact)
+    bonds_only = objective(net, net.box, 1.3)[2](x, step)[0]
+    assert abs(de - bonds_only) > 1e-6 * abs(de)  # the bending part is in

@@ -13,6 +13,6 @@ from .energy import (bond_geometry, energy, energy_and_gradient, energy_change, 
 from .engine import ReferenceShear, ReferenceState, newton_polish, objective, polish_bonds
 
 __all__ = ["bending_energy", "bending_gradient", "bending_hessian", "bending_stress",
-           "deflections", "bond_geometry", "energy", "energy_and_gradient", "energy_change", "gradient",
-           "hessian", "stress",
+           "deflections", "bond_geometry", "energy", "energy_and_gradient", "energy_change",
+           "gradient", "hessian", "stress",
            "ReferenceShear", "ReferenceState", "newton_polish", "objective", "polish_bonds"]

@@ -64,6 +64,10 @@ def energy_and_gradient(positions: np.ndarray, box: Box, bonds: np.ndarray,
             _gradient(len(positions), bonds, r, length, rest_lengths, mu))
 
 
+#: Round-off allowance of an energy change, in units of its estimated round-off.
+ROUND_OFF_ALLOWANCE = 64.0
+
+
 def energy_change(positions: np.ndarray, box: Box, bonds: np.ndarray,
                   rest_lengths: np.ndarray, step: np.ndarray, mu: float = MU
                   ) -> tuple[float, float]:
@@ -74,15 +78,19 @@ def energy_change(positions: np.ndarray, box: Box, bonds: np.ndarray,
     Each bond's length change comes from its vector change dr = step_j - step_i as
     dl = dr . (2 r + dr) / (l + l'), its energy change as mu/(2 l0) dl (2 (l - l0) + dl). The
     difference of totals loses eps x (coordinate size) x sum |t| (W = 50, stressed sweep
-    state: ~1e-17, the decrease of a Newton step at force 2-norm 1e-8), which this avoids:
-    its round-off is eps x sum |dE_b| (x 64 allowance)."""
+    state: ~1e-17, the decrease of a Newton step at force 2-norm 1e-8), which this avoids.
+    Its round-off, eps x sum (|t| |dr| + |dE_b|) (the first term from the dot product of a
+    rotating bond), times :data:`ROUND_OFF_ALLOWANCE`."""
     r, length = bond_geometry(positions, box, bonds)
     s = np.asarray(step, dtype=float)
     dr = s[bonds[:, 1]] - s[bonds[:, 0]]
     new = np.linalg.norm(r + dr, axis=1)
     dl = np.einsum("ba,ba->b", dr, 2.0 * r + dr) / (length + new)
-    de = 0.5 * mu / np.asarray(rest_lengths, dtype=float) * dl * (2.0 * (length - rest_lengths) + dl)
-    return float(de.sum()), 64.0 * float(np.finfo(float).eps) * float(np.abs(de).sum())
+    stretch = length - rest_lengths
+    de = 0.5 * mu / np.asarray(rest_lengths, dtype=float) * dl * (2.0 * stretch + dl)
+    tension = np.abs(bond_tension(length, rest_lengths, mu))
+    scale = np.sum(tension * np.linalg.norm(dr, axis=1) + np.abs(de))
+    return float(de.sum()), ROUND_OFF_ALLOWANCE * float(np.finfo(float).eps) * float(scale)
 
 
 def hessian(positions: np.ndarray, box: Box, bonds: np.ndarray, rest_lengths: np.ndarray,

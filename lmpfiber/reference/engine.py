@@ -24,8 +24,9 @@ from ..network import Box, Network
 from ..observables import strained_box
 from ..shear import StepResult, check_loosen
 from ..bending import bending_triplets
-from .bending import bending_energy, bending_gradient, bending_hessian, bending_stress
-from .energy import energy_and_gradient, energy_change, hessian, stress
+from .bending import (bending_energy, bending_gradient, bending_hessian, bending_stress,
+                      deflections)
+from .energy import ROUND_OFF_ALLOWANCE, energy_and_gradient, energy_change, hessian, stress
 
 #: Trust radius bounds of the Newton polish, in units of its initial radius.
 _RADIUS_MIN, _RADIUS_MAX = 1e-14, 10.0
@@ -35,8 +36,6 @@ _SHIFT_ITERATIONS = 10
 _SHIFT_FLOOR = 1e-12
 #: Step halvings of the negative-curvature search.
 _NC_HALVINGS = 20
-#: Round-off allowance of a bending energy change, in units of eps * |E_bend|.
-_NOISE = 64.0
 
 
 @dataclass(frozen=True)
@@ -143,7 +142,9 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
     (energy/length^2) and ``change(x, step) -> (E(x + step) - E(x), its round-off)``, the
     bond part by :func:`.energy.energy_change` (no difference of totals), as
     :func:`newton_polish` takes them. ``bend = (box, triplets, k)`` adds the exact bending
-    terms of :mod:`.bending` (their change as a difference, round-off 64 eps |E_bend|)."""
+    terms of :mod:`.bending`; their change is a difference of totals, whose round-off is
+    eps (|E_b| + (coordinate size / l0_min) sum k |phi|) (a deflection's error is eps x
+    coordinate size / bond length), times the allowance of :func:`.energy.energy_change`."""
     shape = (network.n_nodes, network.dim)
     args = (box, network.bonds, network.rest_lengths, mu)
 
@@ -163,7 +164,10 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
         if bend:
             before = bending_energy(x.reshape(shape), *bend)
             de += bending_energy((x + step).reshape(shape), *bend) - before
-            tol += _NOISE * np.finfo(float).eps * abs(before)
+            phi = deflections(x.reshape(shape), *bend[:2])
+            size = float(np.abs(x).max()) / float(network.rest_lengths.min())
+            tol += ROUND_OFF_ALLOWANCE * np.finfo(float).eps * (
+                abs(before) + size * float(np.sum(bend[2] * np.abs(phi))))
         return de, tol
 
     return fun, hess, change
@@ -198,8 +202,9 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     2-norm of the global force vector.
 
     x is flat (N*dim,); ``fun(x) -> (E, g)``, ``hess(x)`` the sparse Hessian and
-    ``change(x, step)`` the energy change of a step and its round-off. The step solves (H + s I) p = -g by sparse LU, with
-    the shift s >= shift_floor chosen so that H + s I is positive definite and |p| is about
+    ``change(x, step) -> (dE, round-off)`` the energy change of a step. The step solves
+    (H + s I) p = -g by sparse LU, with the shift s >= shift_floor chosen so that H + s I is
+    positive definite and |p| is about
     the trust radius (More-Sorensen, Nocedal & Wright Alg. 4.3); the floor regularizes the
     floppy (zero) modes, and uniform translations are projected out of p. The radius starts
     at ``radius`` and follows the ratio of actual to predicted energy change. Within energy
@@ -346,6 +351,6 @@ def _follow_negative_curvature(x: np.ndarray, g: np.ndarray, h: _ShiftedHessian,
     for evaluations in range(1, _NC_HALVINGS + 1):
         de, tol = change(x, alpha * v)
         if de < -tol:
-            return x + alpha * v, fun(x + alpha * v)[1], evaluations
+            return x + alpha * v, fun(x + alpha * v)[1], evaluations + 1
         alpha /= 2.0
     return None, None, evaluations
