@@ -24,6 +24,7 @@ import argparse
 import resource
 import sys
 import time
+from pathlib import Path
 
 from lmpfiber.cli import parse_settle
 from lmpfiber.generators import triangular
@@ -85,6 +86,10 @@ def main(argv: list[str] | None = None) -> None:
                     help="stop at the first rigid bracketing state (of --direction, default +1)")
     ap.add_argument("--direction", type=int, choices=(1, -1), default=None,
                     help="one shear direction only (default both)")
+    ap.add_argument("--journal", type=Path, default=None,
+                    help="folder of run journals: a killed run resumes from its journal "
+                         "(the replayed states keep their recorded wall time; CPU counts "
+                         "this process only)")
     args = ap.parse_args(argv)
     protocol = Protocol(settle=args.settle)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
@@ -107,8 +112,11 @@ def main(argv: list[str] | None = None) -> None:
         net = triangular(W=W, z=args.z, seed=args.seed)
         t0, c0 = time.perf_counter(), time.process_time()
         with LammpsShear(net, minimizer=minimizer) as sim:
+            directions = (1, -1) if args.direction is None else (args.direction,)
+            journal = None if args.journal is None else (
+                args.journal / f"W{W}_z{args.z:g}_seed{args.seed}_d{args.direction or 0}.journal")
             run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None,
-                             directions=(1, -1) if args.direction is None else (args.direction,))
+                             directions=directions, journal=journal)
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         split = [sum(c.seconds[p] for c in run.critical.values()) for p in PHASES]
         t = run.table

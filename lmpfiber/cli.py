@@ -205,7 +205,7 @@ def cmd_critical(args) -> None:
     try:
         with LammpsShear(net, minimizer=_minimizer(args), mu=args.mu) as sim:
             result = critical_strain(sim, protocol, direction=-1 if args.negative else 1,
-                                     on_step=_show(bar))
+                                     on_step=_show(bar), journal=args.journal)
     finally:
         bar.close()
     print(json.dumps({"data": str(args.data), **result.as_dict()}))
@@ -234,6 +234,9 @@ def cmd_sample(args) -> None:
     if record_exists(path) and not args.force:
         print(f"{path}: record exists, skipped (--force to redo)", file=sys.stderr)
         return
+    journal = args.output / f"{stem}.journal"  # resumes a killed run; gone once recorded
+    if args.force:
+        journal.unlink(missing_ok=True)
     model = {"model": args.model, **kwargs}
     net = generate(**model)
     n = len(protocol.excess_strains())
@@ -254,11 +257,12 @@ def cmd_sample(args) -> None:
         engine["ftol"] = sim.ftol  # the tolerance used (minimizer ftol None: the default)
         args.output.mkdir(parents=True, exist_ok=True)
         run = run_bending_sample(sim, bend, protocol, on_step=show) if bending \
-            else run_sample(sim, protocol, on_step=show)
+            else run_sample(sim, protocol, on_step=show, journal=journal)
     bar.close()
     metadata = bending_metadata if bending else sample_metadata
     write_record(path, run.table, metadata(run, network=net, model=model, protocol=protocol,
                                            engine=engine))
+    journal.unlink(missing_ok=True)
     c = run.critical
     what = f"kappa~ = {run.kappa_reduced:.3g}, central-force " if bending else ""
     seconds = run.seconds["total"] if bending else run.seconds
@@ -288,6 +292,9 @@ def _add_protocol_commands(sub) -> None:
                    help="dimension (default: 2 when all atoms share one z)")
     _add_protocol(c)
     _add_minimizer(c, polish="newton")
+    c.add_argument("--journal", type=Path, default=None,
+                   help="journal file: a killed run given the same file resumes where it "
+                        "stopped (default: none)")
     c.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     c.set_defaults(func=cmd_critical)
 

@@ -71,6 +71,7 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -81,6 +82,7 @@ import pandas as pd
 from .bending import reduced_kappa
 from .conventions import force_floor, shear_component
 from .errors import ConvergenceError, ParameterError, check_integer, check_range
+from .journal import Journal, fingerprint
 from .observables import (PSI_REL_TOL, bond_tensions, differential_nonaffinity,
                           force_histogram, force_moments, nonaffine_displacements,
                           participation)
@@ -173,7 +175,8 @@ class CriticalStrain:
                     included); ``iterations`` their minimizer iterations
     floppy_sigma_max  largest |sigma_s| of the states classified floppy (minimizer residue,
                     or a state just above gamma_c whose stress is still below the threshold)
-    seconds         wall time per phase (bracketing, bisection, sweep)
+    seconds         wall time per phase (bracketing, bisection, sweep): the sum of its
+                    states' ``seconds`` (those replayed from a journal included)
     sweep_stop      None if the sweep reached excess_max; else the ConvergenceError that ended
                     it (its rows so far are kept; K_c is NaN with fewer than two converged
                     points)
@@ -207,10 +210,11 @@ class _Runner:
     """One engine driven through the protocol: relaxes, retries, tests, observes, records."""
 
     def __init__(self, engine: ShearEngine, protocol: Protocol,
-                 on_step: Callable[[dict], None] | None):
+                 on_step: Callable[[dict], None] | None, journal: Journal | None = None):
         self.engine = engine
         self.p = protocol
         self.on_step = on_step
+        self.journal = journal
         self.network = engine.network
         self.mu = float(engine.mu)
         self.component = shear_component(self.network.dim)
@@ -224,6 +228,9 @@ class _Runner:
         ``settle``: a trial, which may be declared rigid once its stress has settled.
         ``resolved``: a sweep state, kept unconverged (no retries) when its stress is
         resolved (:meth:`_resolved`) and the protocol's ``keep_resolved`` is on."""
+        if self.journal is not None and self.journal.replay:
+            return self._replayed(gamma, phase, direction)
+        t0 = time.perf_counter()
         resolved = resolved and self.p.keep_resolved
         start, start_gamma = self.engine.positions(), self.engine.gamma
         step, settled, runs = None, False, 0
@@ -262,11 +269,32 @@ class _Runner:
                "runs": runs, "settled": settled,
                "psi": participation(f, self.p.psi_tol) if rigid else 0.0,
                "M1": moments[1], "M2": moments[2], "M3": moments[3],
-               "step_dgamma": dgamma, "dGamma": dGamma}
+               "step_dgamma": dgamma, "dGamma": dGamma, "seconds": time.perf_counter() - t0}
+        if self.journal is not None:
+            self.journal.append({"step": step, "rigid": rigid, "row": row, "forces": f,
+                                 "state": self.engine.save_state()})
         self.rows.append(row)
         if self.on_step is not None:
             self.on_step(row)
         return step, rigid
+
+    def _replayed(self, gamma: float | None, phase: str, direction: int
+                  ) -> tuple[StepResult, bool]:
+        """:meth:`relaxed` answered by the journal's next entry: its engine state restored, its
+        row recorded, no relaxation."""
+        entry = self.journal.replay.popleft()
+        row = entry["row"]
+        if (row["phase"], row["direction"]) != (phase, direction) or (
+                gamma is not None and not np.isclose(row["gamma"], gamma, rtol=1e-12, atol=0)):
+            raise ParameterError("journal", f"{self.journal.path}: state {len(self.rows)} is "
+                                 f"{row['phase']} at gamma = {row['gamma']!r}, this run asks "
+                                 f"for {phase} at gamma = {gamma!r}")
+        self.engine.restore_state(entry["state"])
+        self.forces = entry["forces"]
+        self.rows.append(row)
+        if self.on_step is not None:
+            self.on_step(row)
+        return entry["step"], entry["rigid"]
 
     def _resolved(self, step: StepResult, direction: int) -> bool:
         """Is the stress of an unconverged state resolved: the shear's sign and
@@ -311,9 +339,7 @@ class _Runner:
         (gamma_c+)."""
         p, eng = self.p, self.engine
         first_row = len(self.rows)
-        seconds = dict.fromkeys(PHASES, 0.0)
         floppy_max = 0.0
-        t0 = time.perf_counter()
         floppy = eng.save_state()
         lo = eng.gamma
         k = 0
@@ -329,9 +355,7 @@ class _Runner:
                 break
             floppy_max = max(floppy_max, abs(step.sigma(self.component)))
             floppy, lo = eng.save_state(), gamma
-        seconds["bracketing"] = time.perf_counter() - t0
 
-        t0 = time.perf_counter()
         for _ in range(p.bisections):
             mid = 0.5 * (lo + hi)
             eng.restore_state(floppy)
@@ -341,10 +365,8 @@ class _Runner:
             else:
                 floppy_max = max(floppy_max, abs(step.sigma(self.component)))
                 floppy, lo = eng.save_state(), mid
-        seconds["bisection"] = time.perf_counter() - t0
         spent = self.rows[first_row:]
 
-        t0 = time.perf_counter()
         gamma_c = 0.5 * (lo + hi)
         eng.restore_state(floppy)
         sweep_start = len(self.rows)
@@ -363,7 +385,8 @@ class _Runner:
                     at_critical = self.forces
                 if enough is not None and converged >= enough:
                     break
-        seconds["sweep"] = time.perf_counter() - t0
+        seconds = {phase: sum(r["seconds"] for r in self.rows[first_row:] if r["phase"] == phase)
+                   for phase in PHASES}
         gam, sig = self._modulus(self.rows[sweep_start:])
         self._mark_excess(self.rows[first_row:], direction, gamma_c)
         result = CriticalStrain(
@@ -451,11 +474,31 @@ def _each_direction(runner: _Runner, directions: tuple[int, ...],
 
 
 def critical_strain(engine: ShearEngine, protocol: Protocol = Protocol(), *,
-                    direction: int = 1, on_step: Callable[[dict], None] | None = None
-                    ) -> CriticalStrain:
+                    direction: int = 1, on_step: Callable[[dict], None] | None = None,
+                    journal: str | os.PathLike | None = None) -> CriticalStrain:
     """gamma_c, bracket and K_c of one direction; the sweep stops at its first two converged
-    points (all K_c needs). ``engine`` must hold the undeformed network (gamma = 0)."""
-    return _critical_strains(_Runner(engine, protocol, on_step), (direction,))[direction]
+    points (all K_c needs). ``engine`` must hold the undeformed network (gamma = 0).
+    ``journal``: file of :class:`lmpfiber.journal.Journal`, resumes a killed run."""
+    direction = _check_direction(direction)
+    runner = _Runner(engine, protocol, on_step,
+                     _journal(journal, "critical_strain", engine, protocol, (direction,)))
+    return _critical_strains(runner, (direction,))[direction]
+
+
+def _journal(path: str | os.PathLike | None, kind: str, engine: ShearEngine,
+             protocol: Protocol, directions: tuple[int, ...]) -> Journal | None:
+    """The journal at ``path`` (None: no journal) of this run: its header names the kind of
+    run, the protocol, directions, network and the engine's type and settings."""
+    if path is None:
+        return None
+    settings = {name: getattr(engine, name) for name in ("mu", "kappa", "ftol", "gtol",
+                                                          "maxiter", "newton_maxiter")
+                if hasattr(engine, name)}
+    if dataclasses.is_dataclass(getattr(engine, "minimizer", None)):
+        settings["minimizer"] = dataclasses.asdict(engine.minimizer)
+    return Journal(path, {"kind": kind, "protocol": dataclasses.asdict(protocol),
+                          "directions": tuple(directions), "network": fingerprint(engine.network),
+                          "engine": {"type": type(engine).__name__, **settings}})
 
 
 def _critical_strains(runner: _Runner, directions: tuple[int, ...]) -> dict[int, CriticalStrain]:
@@ -471,7 +514,8 @@ class SampleRun:
     critical    the :class:`CriticalStrain` of each direction, keyed +1 and -1
     histograms  per direction, (edges, density) of f/<|f|> at the first sweep point (gamma_c+);
                 no entry for a direction whose sweep stopped before it
-    seconds     total wall time
+    seconds     wall time of the relaxed states (the table's ``seconds``, those replayed from a
+                journal included)
     """
 
     table: pd.DataFrame
@@ -482,9 +526,12 @@ class SampleRun:
 
 def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
                directions: tuple[int, ...] = (1, -1),
-               on_step: Callable[[dict], None] | None = None) -> SampleRun:
+               on_step: Callable[[dict], None] | None = None,
+               journal: str | os.PathLike | None = None) -> SampleRun:
     """The full protocol on one network: relax at gamma = 0, then for each direction bracket,
-    bisect and sweep, each direction from the relaxed gamma = 0 state.
+    bisect and sweep, each direction from the relaxed gamma = 0 state. ``journal``: file of
+    :class:`lmpfiber.journal.Journal`; a run killed part-way resumes from it where it stopped,
+    with the result of an uninterrupted run (the caller deletes it once the record is written).
 
     Table columns: direction (0 for the initial state), phase (initial, bracketing,
     bisection, sweep), gamma, gamma_c, excess = direction (gamma - gamma_c), energy,
@@ -493,17 +540,19 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
     converged (False on a sweep state kept with resolved stress), runs
     (minimizer runs: 1 + retries used, plus the rungs of a settled-rigidity ladder), settled
     (rigid by settled stress, not converged to the full tolerance), rigid, psi, M1, M2, M3,
-    step_dgamma (strain of the step that made the state) and dGamma (its differential
-    nonaffinity, NaN for the initial state).
+    step_dgamma (strain of the step that made the state), dGamma (its differential
+    nonaffinity, NaN for the initial state) and seconds (wall time of its relaxation).
     """
-    t0 = time.perf_counter()
-    runner = _Runner(engine, protocol, on_step)
+    directions = tuple(_check_direction(d) for d in directions)
+    runner = _Runner(engine, protocol, on_step,
+                     _journal(journal, "run_sample", engine, protocol, directions))
     excess = protocol.excess_strains()
     results = _each_direction(runner, directions, lambda d: runner.direction(d, excess))
     critical = {d: c for d, (c, _) in results.items()}
     histograms = {d: force_histogram(forces) for d, (_, forces) in results.items()
                   if forces is not None}
-    return SampleRun(runner.table(), critical, histograms, time.perf_counter() - t0)
+    table = runner.table()
+    return SampleRun(table, critical, histograms, float(table["seconds"].sum()))
 
 
 @dataclass(frozen=True)

@@ -49,11 +49,27 @@ def test_critical_prints_one_json_object(data, capsys):
     assert full["gamma_c"] == pytest.approx(out["gamma_c"], rel=1e-6)
 
 
+def test_critical_journal_replays_a_finished_run(data, tmp_path, capsys):
+    journal = tmp_path / "c.journal"
+    argv = ["critical", str(data), *FAST, "--journal", str(journal)]
+    capsys.readouterr()
+    assert main(argv) == 0
+    first = json.loads(capsys.readouterr().out)
+    size = journal.stat().st_size
+    assert main(argv) == 0  # every state replayed from the journal, none relaxed again
+    again = json.loads(capsys.readouterr().out)
+    assert again["gamma_c"] == first["gamma_c"] and again["K_c"] == first["K_c"]
+    assert again["iterations"] == first["iterations"] and journal.stat().st_size == size
+    assert main(argv[:-2] + ["--bisections", "9", "--journal", str(journal)]) == 2
+    assert "journal:" in capsys.readouterr().err
+
+
 def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys):
     argv = ["sample", "triangular", "--W", "8", "--z", "3.3", "--seed", "5", *FAST, *SWEEP,
             "-q", "-o", str(tmp_path / "runs")]
     assert main(argv) == 0
     path = tmp_path / "runs" / "triangular_W8_z3.3_seed5.json"
+    assert not path.with_suffix(".journal").exists()  # the journal goes once recorded
     rec = read_record(path)
     meta = rec.metadata
     assert meta["network"]["seed"] == 5 and meta["network"]["W"] == 8

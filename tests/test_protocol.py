@@ -3,7 +3,10 @@ solvable chain, and gamma_c of LAMMPS against the scipy reference through the sa
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pandas as pd
 import pytest
 
 from lmpfiber.conventions import force_floor
@@ -350,3 +353,83 @@ def test_sample_K_c_is_the_critical_strain_K_c():
     sweep = run.table[run.table["phase"] == "sweep"]
     assert sweep["K"].iloc[0] == run.critical[1].K_c
     assert (sweep["psi"] > 0).all() and (sweep["dGamma"] > 0).all()
+
+
+class _Killed(Exception):
+    """Raised by an on_step callback to stop a run part-way, as a kill would."""
+
+
+def _kill_after(n: int):
+    rows = []
+
+    def step(row: dict) -> None:
+        rows.append(row)
+        if len(rows) == n:
+            raise _Killed
+    return step
+
+
+def _same_tables(a, b) -> None:
+    cols = [c for c in a.columns if c != "seconds"]
+    assert list(a.columns) == list(b.columns)
+    pd.testing.assert_frame_equal(a[cols], b[cols])
+
+
+def test_journal_resumes_a_killed_run_with_the_uninterrupted_result(small, tmp_path):
+    p = Protocol(bisections=6, excess_min=1e-3)
+    full = run_sample(Analytic(small, 0.05, 0.1), p)
+    path = tmp_path / "run.journal"
+    with pytest.raises(_Killed):  # killed in the positive direction's bisection
+        run_sample(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(9))
+    with pytest.raises(_Killed):  # resumed, killed again in the negative sweep
+        run_sample(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(60))
+    seen = []
+    eng = Analytic(small, 0.05, 0.1)
+    resumed = run_sample(eng, p, journal=path, on_step=seen.append)
+    _same_tables(full.table, resumed.table)
+    for d in (1, -1):
+        assert dataclasses.replace(resumed.critical[d], seconds={}) == \
+            dataclasses.replace(full.critical[d], seconds={})
+    assert len(seen) == len(full.table)  # replayed rows reach on_step too
+    assert len(eng.steps) == len(full.table) - 60  # only the states after the journal relaxed
+    assert resumed.seconds == pytest.approx(resumed.table["seconds"].sum())
+
+
+def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):
+    p = Protocol(bisections=6, excess_min=1e-3)
+    path = tmp_path / "run.journal"
+    with pytest.raises(_Killed):
+        critical_strain(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(8))
+    size = path.stat().st_size
+    with open(path, "ab") as f:  # a kill while writing the next entry
+        f.write(b"\x80\x05\x95torn")
+    eng = Analytic(small, 0.05, 0.1)
+    r = critical_strain(eng, p, journal=path)
+    assert r == dataclasses.replace(critical_strain(Analytic(small, 0.05, 0.1), p),
+                                    seconds=r.seconds)
+    assert path.stat().st_size > size  # the torn bytes replaced by the states that followed
+    for other in (dict(protocol=Protocol(bisections=7, excess_min=1e-3)),
+                  dict(protocol=p, direction=-1)):
+        with pytest.raises(ParameterError, match="^journal: .*belongs to another run"):
+            critical_strain(Analytic(small, 0.05, 0.1), other["protocol"],
+                            direction=other.get("direction", 1), journal=path)
+    (tmp_path / "empty").write_bytes(b"")
+    with pytest.raises(ParameterError, match="^journal: .*not a journal"):
+        critical_strain(Analytic(small, 0.05, 0.1), p, journal=tmp_path / "empty")
+
+
+def test_journal_resume_with_lammps_is_exact(tmp_path):
+    """Killed and resumed in a new LAMMPS instance: the same table as one run (LAMMPS
+    restores positions and tilt exactly; FIRE and Newton are deterministic)."""
+    net = triangular(W=6, z=3.3, seed=1)
+    p = Protocol(dgamma=0.05, bisections=8, excess_min=1e-4, excess_max=1e-2, per_decade=2,
+                 settle=0.25)
+    with LammpsShear(net) as sim:
+        full = run_sample(sim, p, directions=(1,))
+    path = tmp_path / "run.journal"
+    with LammpsShear(net) as sim, pytest.raises(_Killed):
+        run_sample(sim, p, directions=(1,), journal=path, on_step=_kill_after(len(full.table) - 3))
+    with LammpsShear(net) as sim:
+        resumed = run_sample(sim, p, directions=(1,), journal=path)
+    _same_tables(full.table, resumed.table)
+    assert resumed.critical[1].gamma_c == full.critical[1].gamma_c

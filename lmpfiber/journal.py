@@ -1,0 +1,86 @@
+"""Append-only journal of a protocol run, so that a killed run resumes where it stopped.
+
+Every relaxed state of :func:`lmpfiber.protocol.run_sample` / ``critical_strain`` is appended
+as one pickled entry (its :class:`~lmpfiber.shear.StepResult`, rigidity, table row, bond
+tensions and the engine's saved state), flushed and fsynced. A rerun with the same journal
+*replays* the entries instead of relaxing again: each request of the protocol is answered by
+the next entry, whose engine state is restored, so the protocol's decisions, and hence the
+result, are those of an uninterrupted run; after the last entry the run goes on relaxing. The
+journal's first entry, its header, names the run (protocol settings, directions, network
+fingerprint, engine description); a journal with another header is refused. A torn last
+entry (a kill while writing) is dropped on opening.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ParameterError
+from .network import Network
+
+
+def fingerprint(network: Network) -> str:
+    """SHA-256 of a network's positions, box, bonds and rest lengths (hex)."""
+    h = hashlib.sha256()
+    for a in (network.positions, network.box.matrix, network.bonds, network.rest_lengths):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+class Journal:
+    """The journal file at ``path`` of the run described by ``header`` (a picklable dict
+    compared with ``==``); created if missing, else read (``replay`` holds its entries)."""
+
+    def __init__(self, path: str | os.PathLike, header: dict[str, Any]):
+        self.path = Path(path)
+        self.replay: deque[dict[str, Any]] = deque()
+        if self.path.exists():
+            found, entries, good = self._read()
+            if found != header:
+                raise ParameterError("journal", f"{self.path} belongs to another run (its "
+                                     "header, the protocol, directions, network and engine, "
+                                     "differs); remove it or give another path")
+            self.replay.extend(entries)
+            with open(self.path, "r+b") as f:  # drop a torn last entry
+                f.truncate(good)
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._write(header, mode="wb")
+
+    def _read(self) -> tuple[Any, list, int]:
+        """(header, entries, byte offset after the last complete entry)."""
+        entries, header, good = [], None, 0
+        with open(self.path, "rb") as f:
+            try:
+                header = pickle.load(f)
+                good = f.tell()
+                while True:
+                    entries.append(pickle.load(f))
+                    good = f.tell()
+            except (EOFError, pickle.UnpicklingError, ValueError, TypeError, AttributeError):
+                pass
+        if header is None:
+            raise ParameterError("journal", f"{self.path} is not a journal (no readable "
+                                            "header); remove it or give another path")
+        return header, entries, good
+
+    def _write(self, obj: Any, mode: str = "ab") -> None:
+        with open(self.path, mode) as f:
+            pickle.dump(obj, f, protocol=pickle.HIGHEST_PROTOCOL)
+            f.flush()
+            os.fsync(f.fileno())
+
+    def append(self, entry: dict[str, Any]) -> None:
+        """Add one relaxed state (durable when this returns)."""
+        self._write(entry)
+
+    def remove(self) -> None:
+        """Delete the journal (its run's record is written)."""
+        self.path.unlink(missing_ok=True)
