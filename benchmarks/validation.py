@@ -29,7 +29,8 @@ STORE = Path(__file__).parent / "results" / "validation"
 
 
 def one(W: int, seed: int, settle: float | None) -> dict:
-    """gamma_c and K_c of one network (positive shear), its cost and rho."""
+    """gamma_c and K_c of one network (positive shear), its cost and rho. A killed seed
+    resumes from its journal in the store (CPU then counts the resumed part only)."""
     from lmpfiber.generators import triangular
     from lmpfiber.lammps import LammpsShear, Minimizer
     from lmpfiber.protocol import Protocol, critical_strain
@@ -38,7 +39,7 @@ def one(W: int, seed: int, settle: float | None) -> dict:
     protocol, minimizer = Protocol(settle=settle), Minimizer(polish="newton")
     c0 = time.process_time()
     with LammpsShear(net, minimizer=minimizer) as sim:
-        result = critical_strain(sim, protocol)
+        result = critical_strain(sim, protocol, journal=STORE / f"W{W}_seed{seed}.journal")
     return {"W": W, "seed": seed, "z": net.z, "rho": net.length_density,
             "settle": settle, "newton_maxiter": minimizer.newton_maxiter,
             "cpu_seconds": time.process_time() - c0, **result.as_dict()}
@@ -85,6 +86,7 @@ def main(argv: list[str] | None = None) -> None:
                 r = future.result()
                 write_text_atomic(STORE / f"W{args.W}_seed{r['seed']}.json",
                                   json.dumps(r, indent=1) + "\n")
+                (STORE / f"W{args.W}_seed{r['seed']}.journal").unlink(missing_ok=True)
                 print(f"seed {r['seed']}: gamma_c = {r['gamma_c']:.9f}, K_c = {r['K_c']:.5f}, "
                       f"{r['cpu_seconds'] / 60:.1f} min CPU", flush=True)
     print(table(args.W))
