@@ -45,11 +45,13 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   short of the force tolerance but whose stress is resolved (shear's sign,
   s sigma_s >= threshold + ``settle_margin`` f / l^(dim-1), as in the settled-rigidity test)
   is kept as it is, its row ``converged = False`` and ``K`` NaN (K and K_c come from the
-  converged states), and the sweep goes on from it: such
-  states exist (W = 50 seed 1, gamma_c- + 3.2e-4: sigma_xy = -8.3e-6, FIRE and Newton
-  crawl at f ~ 5e-11 > ftol 1e-12 while sigma changes by < 3e-13; the descent left is a
-  large, nearly free motion of non-load-bearing parts, Hessian eigenvalues ~ -5e-12), and
-  retrying them costs millions of iterations for nothing. A sweep step that neither
+  converged states), and the sweep goes on from it. Such states exist: W = 50 seed 1 near
+  gamma_c- + 3e-4 (sigma_xy ~ -6e-6), where FIRE and Newton crawl above ftol (a near-saddle
+  whose descent is a large, nearly free motion of non-load-bearing parts, Hessian
+  eigenvalues ~ -5e-12); kept after 1e6 iterations, two such states had sigma_xy within 4
+  digits and 1.2 % of a run that converged them, and the later states matched it
+  (``benchmarks/results/near_critical.md``); retries would cost millions of iterations
+  more, and failing, end the sweep. A sweep step that neither
   converges (after the retries) nor resolves its stress ends that sweep, not the sample:
   the rows relaxed so far are kept and ``CriticalStrain.sweep_stop`` holds the error.
 * **K_c = K at gamma_c+**: :func:`critical_modulus`, the first entry of
