@@ -6,8 +6,9 @@
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
-split is wall time; CPU is the process time of the whole sample (LAMMPS runs in-process, one
-MPI rank), the better measure on a shared machine; peak RSS is the process's so far (sizes
+split and the wall column are wall time (the sum of the relaxations' recorded times); CPU is
+the process time of the whole sample (LAMMPS runs in-process, one MPI rank), the better
+measure on a shared machine; peak RSS is the process's so far (sizes
 run in the order given). ``--log`` prints one line per relaxed state to stderr (CPU seconds
 so far, phase, gamma, sigma_xy, rigid/settled, iterations, force 2-norm), to see where a
 long run spends its time. ``--bracketing-only`` stops each size at its first rigid
@@ -87,9 +88,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--direction", type=int, choices=(1, -1), default=None,
                     help="one shear direction only (default both)")
     ap.add_argument("--journal", type=Path, default=None,
-                    help="folder of run journals: a killed run resumes from its journal "
-                         "(the replayed states keep their recorded wall time; CPU counts "
-                         "this process only)")
+                    help="folder of run journals: a killed run resumes from its journal, "
+                         "deleted once its row is printed (wall = recorded wall time of all "
+                         "states; CPU counts this process only)")
     args = ap.parse_args(argv)
     protocol = Protocol(settle=args.settle)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
@@ -110,14 +111,14 @@ def main(argv: list[str] | None = None) -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|", flush=True)
     for W in args.W:
         net = triangular(W=W, z=args.z, seed=args.seed)
-        t0, c0 = time.perf_counter(), time.process_time()
+        c0 = time.process_time()
         with LammpsShear(net, minimizer=minimizer) as sim:
             directions = (1, -1) if args.direction is None else (args.direction,)
             journal = None if args.journal is None else (
                 args.journal / f"W{W}_z{args.z:g}_seed{args.seed}_d{args.direction or 0}.journal")
             run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None,
                              directions=directions, journal=journal)
-        total, cpu = time.perf_counter() - t0, time.process_time() - c0
+        total, cpu = run.seconds, time.process_time() - c0
         split = [sum(c.seconds[p] for c in run.critical.values()) for p in PHASES]
         t = run.table
         c = run.critical
@@ -131,6 +132,8 @@ def main(argv: list[str] | None = None) -> None:
             kept = int((~t["converged"] & (t["phase"] == "sweep") & (t["direction"] == d)).sum())
             print(f"direction {d:+d}: {kept} sweep states kept unconverged (stress resolved); "
                   f"sweep stop: {r.sweep_stop}", flush=True)
+        if journal is not None:
+            journal.unlink(missing_ok=True)
 
 
 if __name__ == "__main__":

@@ -231,10 +231,11 @@ def cmd_sample(args) -> None:
     bending = args.kappa != 0
     stem = _sample_stem(args.model, kwargs) + (f"_kappa{args.kappa:g}" if bending else "")
     path = args.output / f"{stem}.json"
+    journal = args.output / f"{stem}.journal"  # resumes a killed run; gone once recorded
     if record_exists(path) and not args.force:
+        journal.unlink(missing_ok=True)  # left by a kill between record and clean-up
         print(f"{path}: record exists, skipped (--force to redo)", file=sys.stderr)
         return
-    journal = args.output / f"{stem}.journal"  # resumes a killed run; gone once recorded
     if args.force:
         journal.unlink(missing_ok=True)
     model = {"model": args.model, **kwargs}
@@ -294,7 +295,7 @@ def _add_protocol_commands(sub) -> None:
     _add_minimizer(c, polish="newton")
     c.add_argument("--journal", type=Path, default=None,
                    help="journal file: a killed run given the same file resumes where it "
-                        "stopped (default: none)")
+                        "stopped; kept afterwards (default: none)")
     c.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     c.set_defaults(func=cmd_critical)
 

@@ -7,8 +7,10 @@ tensions and the engine's saved state), flushed and fsynced. A rerun with the sa
 the next entry, whose engine state is restored, so the protocol's decisions, and hence the
 result, are those of an uninterrupted run; after the last entry the run goes on relaxing. The
 journal's first entry, its header, names the run (protocol settings, directions, network
-fingerprint, engine description); a journal with another header is refused. A torn last
-entry (a kill while writing) is dropped on opening.
+fingerprint, engine description, lmpfiber and LAMMPS versions); a journal with another header
+is refused. A torn last entry (a kill while writing) is dropped on opening; the header is
+written atomically. A step that failed (``ConvergenceError``) is journaled too and fails
+again on replay, so the run goes on as it did.
 """
 
 from __future__ import annotations
@@ -45,14 +47,20 @@ class Journal:
             found, entries, good = self._read()
             if found != header:
                 raise ParameterError("journal", f"{self.path} belongs to another run (its "
-                                     "header, the protocol, directions, network and engine, "
-                                     "differs); remove it or give another path")
+                                     "header, the protocol, directions, network, engine or "
+                                     "versions, differs); remove it (lmpfiber sample: "
+                                     "--force) or give another path")
             self.replay.extend(entries)
             with open(self.path, "r+b") as f:  # drop a torn last entry
                 f.truncate(good)
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._write(header, mode="wb")
+            partial = self.path.with_name(self.path.name + ".tmp")
+            with open(partial, "wb") as f:
+                pickle.dump(header, f, protocol=pickle.HIGHEST_PROTOCOL)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(partial, self.path)
 
     def _read(self) -> tuple[Any, list, int]:
         """(header, entries, byte offset after the last complete entry)."""
@@ -64,23 +72,16 @@ class Journal:
                 while True:
                     entries.append(pickle.load(f))
                     good = f.tell()
-            except (EOFError, pickle.UnpicklingError, ValueError, TypeError, AttributeError):
+            except (EOFError, pickle.UnpicklingError):  # the end, or a torn last entry
                 pass
         if header is None:
             raise ParameterError("journal", f"{self.path} is not a journal (no readable "
                                             "header); remove it or give another path")
         return header, entries, good
 
-    def _write(self, obj: Any, mode: str = "ab") -> None:
-        with open(self.path, mode) as f:
-            pickle.dump(obj, f, protocol=pickle.HIGHEST_PROTOCOL)
-            f.flush()
-            os.fsync(f.fileno())
-
     def append(self, entry: dict[str, Any]) -> None:
         """Add one relaxed state (durable when this returns)."""
-        self._write(entry)
-
-    def remove(self) -> None:
-        """Delete the journal (its run's record is written)."""
-        self.path.unlink(missing_ok=True)
+        with open(self.path, "ab") as f:
+            pickle.dump(entry, f, protocol=pickle.HIGHEST_PROTOCOL)
+            f.flush()
+            os.fsync(f.fileno())

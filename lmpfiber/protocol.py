@@ -178,7 +178,8 @@ class CriticalStrain:
     floppy_sigma_max  largest |sigma_s| of the states classified floppy (minimizer residue,
                     or a state just above gamma_c whose stress is still below the threshold)
     seconds         wall time per phase (bracketing, bisection, sweep): the sum of its
-                    states' ``seconds`` (those replayed from a journal included)
+                    states' ``seconds`` and of a failed sweep step's (those replayed from a
+                    journal included)
     sweep_stop      None if the sweep reached excess_max; else the ConvergenceError that ended
                     it (its rows so far are kept; K_c is NaN with fewer than two converged
                     points)
@@ -222,6 +223,7 @@ class _Runner:
         self.component = shear_component(self.network.dim)
         self.length = float(self.network.rest_lengths.mean())
         self.rows: list[dict] = []
+        self.failures: list[dict] = []  # steps that raised ConvergenceError (with seconds)
         self.forces: np.ndarray | None = None  # bond tensions of the last relaxed state
 
     def relaxed(self, gamma: float | None, phase: str, direction: int, *,
@@ -249,12 +251,17 @@ class _Runner:
                 step = _combined(step, self.engine.relax(), "relax again")
                 runs += 1
         if not step.converged and not (resolved and self._resolved(step, direction)):
-            raise ConvergenceError(
+            failure = {"phase": phase, "direction": direction, "gamma": step.gamma,
+                       "seconds": time.perf_counter() - t0, "error": (
                 f"minimization at gamma = {step.gamma:.17g} ({phase}) not converged after "
                 f"{runs} runs: stop '{step.stop}', fnorm {step.fnorm:.3g}, fmax {step.fmax:.3g}, "
                 f"{step.iterations} iterations; raise the engine's iteration cap, or, if fnorm "
                 f"is near the force 2-norm round-off floor ~{force_floor(self.network, self.mu):.1g}"
-                f" of this network, its force tolerance (or lengthen its shortest bonds)")
+                f" of this network, its force tolerance (or lengthen its shortest bonds)")}
+            if self.journal is not None:
+                self.journal.append({"failure": failure})
+            self.failures.append(failure)
+            raise ConvergenceError(failure["error"])
         sigma = step.sigma(self.component)
         rigid = abs(sigma) >= self.p.threshold
         pos = self.engine.positions()
@@ -283,14 +290,17 @@ class _Runner:
     def _replayed(self, gamma: float | None, phase: str, direction: int
                   ) -> tuple[StepResult, bool]:
         """:meth:`relaxed` answered by the journal's next entry: its engine state restored, its
-        row recorded, no relaxation."""
+        row recorded, no relaxation; or its failure raised again."""
         entry = self.journal.replay.popleft()
-        row = entry["row"]
+        row = entry.get("failure") or entry["row"]
         if (row["phase"], row["direction"]) != (phase, direction) or (
                 gamma is not None and not np.isclose(row["gamma"], gamma, rtol=1e-12, atol=0)):
-            raise ParameterError("journal", f"{self.journal.path}: state {len(self.rows)} is "
-                                 f"{row['phase']} at gamma = {row['gamma']!r}, this run asks "
-                                 f"for {phase} at gamma = {gamma!r}")
+            raise ParameterError("journal", f"{self.journal.path}: after {len(self.rows)} "
+                                 f"states it holds {row['phase']} at gamma = {row['gamma']!r}, "
+                                 f"this run asks for {phase} at gamma = {gamma!r}")
+        if "failure" in entry:
+            self.failures.append(row)
+            raise ConvergenceError(row["error"])
         self.engine.restore_state(entry["state"])
         self.forces = entry["forces"]
         self.rows.append(row)
@@ -387,7 +397,8 @@ class _Runner:
                     at_critical = self.forces
                 if enough is not None and converged >= enough:
                     break
-        seconds = {phase: sum(r["seconds"] for r in self.rows[first_row:] if r["phase"] == phase)
+        done = self.rows[first_row:] + [f for f in self.failures if f["direction"] == direction]
+        seconds = {phase: sum(r["seconds"] for r in done if r["phase"] == phase)
                    for phase in PHASES}
         gam, sig = self._modulus(self.rows[sweep_start:])
         self._mark_excess(self.rows[first_row:], direction, gamma_c)
@@ -490,17 +501,21 @@ def critical_strain(engine: ShearEngine, protocol: Protocol = Protocol(), *,
 def _journal(path: str | os.PathLike | None, kind: str, engine: ShearEngine,
              protocol: Protocol, directions: tuple[int, ...]) -> Journal | None:
     """The journal at ``path`` (None: no journal) of this run: its header names the kind of
-    run, the protocol, directions, network and the engine's type and settings."""
+    run, the protocol, directions, network, the engine's type and settings (LAMMPS version
+    included) and the lmpfiber version."""
     if path is None:
         return None
+    from . import __version__
     settings = {name: getattr(engine, name) for name in ("mu", "kappa", "ftol", "gtol",
-                                                          "maxiter", "newton_maxiter")
+                                                          "maxiter", "newton_maxiter",
+                                                          "comm_cutoff", "lammps_version")
                 if hasattr(engine, name)}
     if dataclasses.is_dataclass(getattr(engine, "minimizer", None)):
         settings["minimizer"] = dataclasses.asdict(engine.minimizer)
     return Journal(path, {"kind": kind, "protocol": dataclasses.asdict(protocol),
                           "directions": tuple(directions), "network": fingerprint(engine.network),
-                          "engine": {"type": type(engine).__name__, **settings}})
+                          "engine": {"type": type(engine).__name__, **settings},
+                          "lmpfiber": __version__})
 
 
 def _critical_strains(runner: _Runner, directions: tuple[int, ...]) -> dict[int, CriticalStrain]:
@@ -516,8 +531,8 @@ class SampleRun:
     critical    the :class:`CriticalStrain` of each direction, keyed +1 and -1
     histograms  per direction, (edges, density) of f/<|f|> at the first sweep point (gamma_c+);
                 no entry for a direction whose sweep stopped before it
-    seconds     wall time of the relaxed states (the table's ``seconds``, those replayed from a
-                journal included)
+    seconds     wall time of the relaxations (the table's ``seconds`` and failed sweep steps',
+                those replayed from a journal included)
     """
 
     table: pd.DataFrame
@@ -554,7 +569,8 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
     histograms = {d: force_histogram(forces) for d, (_, forces) in results.items()
                   if forces is not None}
     table = runner.table()
-    return SampleRun(table, critical, histograms, float(table["seconds"].sum()))
+    failed = sum(f["seconds"] for f in runner.failures)
+    return SampleRun(table, critical, histograms, float(table["seconds"].sum()) + failed)
 
 
 @dataclass(frozen=True)

@@ -372,7 +372,7 @@ def _kill_after(n: int):
 def _same_tables(a, b) -> None:
     cols = [c for c in a.columns if c != "seconds"]
     assert list(a.columns) == list(b.columns)
-    pd.testing.assert_frame_equal(a[cols], b[cols])
+    pd.testing.assert_frame_equal(a[cols], b[cols], check_exact=True)
 
 
 def test_journal_resumes_a_killed_run_with_the_uninterrupted_result(small, tmp_path):
@@ -393,6 +393,25 @@ def test_journal_resumes_a_killed_run_with_the_uninterrupted_result(small, tmp_p
     assert len(seen) == len(full.table)  # replayed rows reach on_step too
     assert len(eng.steps) == len(full.table) - 60  # only the states after the journal relaxed
     assert resumed.seconds == pytest.approx(resumed.table["seconds"].sum())
+
+
+def test_journal_replays_a_failed_sweep_step(small, tmp_path):
+    """A sweep step that fails (ConvergenceError, sweep_stop) is journaled: resumed in the
+    other direction, the run replays the failure instead of relaxing that step again."""
+    p = Protocol(retries=0, bisections=3, excess_min=1e-3)
+    stuck = dict(unconverged={12: 1}, stalled=1e-6)  # the third positive sweep point fails
+    full = run_sample(Analytic(small, 0.05, 0.1, **stuck), p)
+    assert full.critical[1].sweep_stop is not None
+    path = tmp_path / "run.journal"
+    with pytest.raises(_Killed):
+        run_sample(Analytic(small, 0.05, 0.1, **stuck), p, journal=path,
+                   on_step=_kill_after(len(full.table) - 2))
+    eng = Analytic(small, 0.05, 0.1, **stuck)
+    resumed = run_sample(eng, p, journal=path)
+    _same_tables(full.table, resumed.table)
+    assert resumed.critical[1].sweep_stop == full.critical[1].sweep_stop
+    assert len(eng.steps) == 2  # the failed step was not tried again
+    assert resumed.seconds > resumed.table["seconds"].sum()  # its time is counted
 
 
 def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):

@@ -230,6 +230,11 @@ class LammpsShear:
 
     # -- ShearEngine -------------------------------------------------------------------------
     @property
+    def lammps_version(self) -> int:
+        """Version number of the LAMMPS library running this engine (e.g. 20250722)."""
+        return int(self._lmp.version())
+
+    @property
     def gamma(self) -> float:
         """Current simple-shear strain (unwrapped: box flips do not change it)."""
         return self._gamma
