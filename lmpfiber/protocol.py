@@ -38,7 +38,13 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
 * **Bisection.** ``bisections`` times: restore the last floppy configuration (positions and
   tilt, via ``save_state``/``restore_state``), shear it to the bracket midpoint, relax, test,
   halve the bracket. gamma_c is the midpoint of the final bracket [gamma_lo, gamma_hi]
-  (gamma_lo floppy, gamma_hi rigid), width ``dgamma / 2**bisections``.
+  (gamma_lo floppy, gamma_hi rigid), width ``dgamma / 2**bisections``. A trial that does not
+  converge (after the retries) ends the bisection early instead of the sample: gamma_c is the
+  midpoint of the bracket reached, ``CriticalStrain.bisections`` the steps done and
+  ``bisection_stop`` the error, and the sweep follows as usual (W = 100 seed 1, negative shear:
+  a trial 3e-8 from gamma_c with sigma ~ 6e-9 stayed at force 2-norm 2.6e-10 for 3.4M
+  iterations, ``benchmarks/results/near_critical.md``). A bracketing step that does not
+  converge still raises.
 * **Sweep.** From the last floppy configuration, shear step-wise to gamma_c + s Dgamma for
   log-spaced Dgamma (``excess_min`` .. ``excess_max``, ``per_decade`` points per decade),
   s = +1 or -1 the direction; each direction has its own gamma_c. A sweep state that stops
@@ -183,6 +189,9 @@ class CriticalStrain:
     sweep_stop      None if the sweep reached excess_max; else the ConvergenceError that ended
                     it (its rows so far are kept; K_c is NaN with fewer than two converged
                     points)
+    bisections      bisection steps done: the protocol's, or fewer when one failed
+    bisection_stop  None, or the ConvergenceError of the trial that ended the bisection early
+                    (gamma_c, bracket and width are those of the steps done)
     """
 
     direction: int
@@ -197,6 +206,7 @@ class CriticalStrain:
     floppy_sigma_max: float
     seconds: dict[str, float] = field(default_factory=dict)
     sweep_stop: str | None = None
+    bisection_stop: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -368,10 +378,16 @@ class _Runner:
             floppy_max = max(floppy_max, abs(step.sigma(self.component)))
             floppy, lo = eng.save_state(), gamma
 
+        bisection_stop, bisected = None, 0
         for _ in range(p.bisections):
             mid = 0.5 * (lo + hi)
             eng.restore_state(floppy)
-            step, rigid = self.relaxed(mid, "bisection", direction, settle=True)
+            try:
+                step, rigid = self.relaxed(mid, "bisection", direction, settle=True)
+            except ConvergenceError as err:  # the bracket so far stands, wider than asked
+                bisection_stop = str(err)
+                break
+            bisected += 1
             if rigid:
                 hi = mid
             else:
@@ -405,8 +421,9 @@ class _Runner:
         result = CriticalStrain(
             direction=direction, gamma_c=gamma_c, gamma_lo=lo, gamma_hi=hi, width=abs(hi - lo),
             K_c=critical_modulus(gam, sig), minimizations=sum(r["runs"] for r in spent),
-            iterations=sum(r["iterations"] for r in spent), bisections=p.bisections,
-            floppy_sigma_max=floppy_max, seconds=seconds, sweep_stop=sweep_stop)
+            iterations=sum(r["iterations"] for r in spent), bisections=bisected,
+            floppy_sigma_max=floppy_max, seconds=seconds, sweep_stop=sweep_stop,
+            bisection_stop=bisection_stop)
         return result, at_critical
 
     def sides(self, direction: int, gamma_c: float, excess: np.ndarray) -> None:

@@ -175,6 +175,20 @@ def test_unconverged_steps_are_retried_then_refused(small):
     assert f"round-off floor ~{force_floor(small, 1.0):.1g} of this network" in str(err.value)
 
 
+def test_unconverged_bisection_trial_ends_the_bisection_not_the_sample(small):
+    """The third bisection trial never converges: gamma_c from the two steps done (the bracket
+    wider, bisection_stop says why), the sweep as usual."""
+    p = Protocol(retries=2, bisections=6, excess_min=1e-3)
+    # step_to 1-6 bracket (0.01 .. 0.06), 7.. bisect the positive direction
+    run = run_sample(Analytic(small, 0.05, 0.1, unconverged={9: 3}, stalled=1e-6), p)
+    c = run.critical[1]
+    assert c.bisections == 2 and "(bisection) not converged after 3 runs" in c.bisection_stop
+    assert c.width == pytest.approx(0.01 / 4) and c.gamma_lo < 0.05 + 1e-8 < c.gamma_hi
+    assert c.K_c == pytest.approx(0.1, rel=1e-6) and c.sweep_stop is None
+    assert run.critical[-1].bisections == 6 and run.critical[-1].bisection_stop is None
+    assert len(run.table[(run.table["phase"] == "bisection") & (run.table["direction"] == 1)]) == 2
+
+
 @pytest.mark.parametrize("point", [0, 2])
 def test_unconverged_sweep_state_with_resolved_stress_is_kept(small, point):
     """sigma_xy ~ 0.1 x 1e-3 at a sweep point (first or third), fnorm 1e-11: 1000 fnorm / l is
