@@ -8,8 +8,8 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   continued with up to ``retries`` further ``relax()`` calls from where it stopped (same
   settings); if it still has not converged, :class:`~lmpfiber.errors.ConvergenceError` is
   raised, so residue of an unfinished minimization is never taken for rigidity or floppiness
-  (sweep states, which are not classified, are kept when their stress is resolved, see
-  Sweep).
+  (it ends the bracketing run, the bisection or the sweep, see those; sweep states, which are
+  not classified, are kept when their stress is resolved).
   The threshold biases gamma_c by about threshold / K_c towards the rigid side (1e-7 for
   the defaults and K_c ~ 0.01).
 * **Settled rigidity** (``settle``, bracketing and bisection trials only). Near gamma_c a rigid
