@@ -56,4 +56,3 @@ def check_integer(name: str, value: Any, lo: int) -> int:
     if isinstance(value, bool) or int(value) != value or value < lo:
         raise ParameterError(name, f"must be an integer >= {lo}, got {value!r}")
     return int(value)
-

@@ -321,7 +321,8 @@ class _Runner:
     def _resolved(self, step: StepResult, direction: int) -> bool:
         """Is the stress of an unconverged state resolved: the shear's sign and
         s sigma_s >= threshold + settle_margin f / l^(dim-1), far above what minimizer
-        residue can carry (module docstring, Sweep)?"""
+        residue can carry (module docstring: the margin of settled rigidity and of kept
+        sweep states)?"""
         margin = self.p.settle_margin / self.length ** (self.network.dim - 1)
         return direction * step.sigma(self.component) >= self.p.threshold + margin * step.fnorm
 
@@ -331,7 +332,6 @@ class _Runner:
         minimizer runs). Two rungs are compared only when the force norm fell by at least
         ``_SETTLE_DECADE`` between them (a rung already met does no work)."""
         p, comp = self.p, self.component
-        margin = p.settle_margin / self.length ** (self.network.dim - 1)
         step, previous = None, None  # previous: (sigma_s, fnorm) of the last compared rung
         runs = 0
         for k in range(p.settle_rungs, 0, -1):
@@ -346,7 +346,7 @@ class _Runner:
             if previous is not None:
                 if step.fnorm > _SETTLE_DECADE * previous[1]:
                     continue
-                if (direction * sigma >= p.threshold + margin * step.fnorm
+                if (self._resolved(step, direction)
                         and abs(sigma - previous[0]) <= p.settle * (abs(sigma) - p.threshold)):
                     return step, True, runs
             previous = (sigma, step.fnorm)
