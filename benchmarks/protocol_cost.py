@@ -91,6 +91,8 @@ def main(argv: list[str] | None = None) -> None:
                     help="folder of run journals: a killed run resumes from its journal, "
                          "deleted once its row is printed (wall = recorded wall time of all "
                          "states; CPU counts this process only)")
+    ap.add_argument("--keep-journal", action="store_true",
+                    help="keep the journal after the row is printed (a rerun replays it)")
     args = ap.parse_args(argv)
     protocol = Protocol(settle=args.settle)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
@@ -130,9 +132,11 @@ def main(argv: list[str] | None = None) -> None:
               f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} |", flush=True)
         for d, r in c.items():
             kept = int((~t["converged"] & (t["phase"] == "sweep") & (t["direction"] == d)).sum())
-            print(f"direction {d:+d}: {kept} sweep states kept unconverged (stress resolved); "
+            print(f"direction {d:+d}: {r.bisections} bisection steps, bracket width "
+                  f"{r.width:.2g}, bisection stop: {r.bisection_stop}; "
+                  f"{kept} sweep states kept unconverged (stress resolved); "
                   f"sweep stop: {r.sweep_stop}", flush=True)
-        if journal is not None:
+        if journal is not None and not args.keep_journal:
             journal.unlink(missing_ok=True)
 
 
