@@ -28,9 +28,9 @@ from lmpfiber.cli import CLI_SETTLE, parse_settle
 STORE = Path(__file__).parent / "results" / "validation"
 
 
-def one(W: int, seed: int, settle: float | None) -> dict:
+def one(W: int, seed: int, settle: float | None, store: Path) -> dict:
     """gamma_c and K_c of one network (positive shear), its cost and rho. A killed seed
-    resumes from its journal in the store (CPU then counts the resumed part only)."""
+    resumes from its journal in ``store`` (CPU then counts the resumed part only)."""
     from lmpfiber.generators import triangular
     from lmpfiber.lammps import LammpsShear, Minimizer
     from lmpfiber.protocol import Protocol, critical_strain
@@ -39,21 +39,28 @@ def one(W: int, seed: int, settle: float | None) -> dict:
     protocol, minimizer = Protocol(settle=settle), Minimizer(polish="newton")
     c0 = time.process_time()
     with LammpsShear(net, minimizer=minimizer) as sim:
-        result = critical_strain(sim, protocol, journal=STORE / f"W{W}_seed{seed}.journal")
+        result = critical_strain(sim, protocol, journal=store / f"W{W}_seed{seed}.journal")
     return {"W": W, "seed": seed, "z": net.z, "rho": net.length_density,
             "settle": settle, "newton_maxiter": minimizer.newton_maxiter,
             "cpu_seconds": time.process_time() - c0, **result.as_dict()}
 
 
-def table(W: int) -> str:
-    rows = [json.loads(p.read_text()) for p in sorted(STORE.glob(f"W{W}_seed*.json"))]
-    rows.sort(key=lambda r: r["seed"])
-    lines = ["| seed | settle | Newton cap | gamma_c | bracket width | K_c | K_c / rho | iterations "
-             "| CPU (min) |", "|---|---|---|---|---|---|---|---|---|"]
+def stored(W: int, store: Path = STORE) -> list[dict]:
+    """The stored seeds of size W, by seed."""
+    found = [json.loads(p.read_text()) for p in store.glob(f"W{W}_seed*.json")]
+    return sorted(found, key=lambda r: r["seed"])
+
+
+def table(W: int, store: Path = STORE) -> str:
+    rows = stored(W, store)
+    lines = ["| seed | settle | Newton cap | gamma_c | bracket width | K_c | K_c / rho "
+             "| floppy max abs(sigma) | iterations | CPU (min) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['seed']} | {r['settle']} | {r['newton_maxiter']} | "
                      f"{r['gamma_c']:.9f} | {r['width']:.1e} | "
-                     f"{r['K_c']:.5f} | {r['K_c'] / r['rho']:.5f} | {r['iterations']} | "
+                     f"{r['K_c']:.5f} | {r['K_c'] / r['rho']:.5f} | {r['floppy_sigma_max']:.1e} | "
+                     f"{r['iterations']} | "
                      f"{r['cpu_seconds'] / 60:.1f} |")
     if len(rows) >= 2:
         gc = np.array([r["gamma_c"] for r in rows])
@@ -75,21 +82,24 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", type=int, nargs="*", default=list(range(1, 11)))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--settle", type=parse_settle, default=CLI_SETTLE)
+    ap.add_argument("--store", type=Path, default=STORE,
+                    help=f"folder of the seed records (default {STORE})")
     args = ap.parse_args(argv)
-    STORE.mkdir(parents=True, exist_ok=True)
-    todo = [s for s in args.seeds if not (STORE / f"W{args.W}_seed{s}.json").exists()]
+    store = args.store
+    store.mkdir(parents=True, exist_ok=True)
+    todo = [s for s in args.seeds if not (store / f"W{args.W}_seed{s}.json").exists()]
     if todo:
         with ProcessPoolExecutor(max_workers=args.workers,
                                  mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {pool.submit(one, args.W, s, args.settle): s for s in todo}
+            futures = {pool.submit(one, args.W, s, args.settle, store): s for s in todo}
             for future in as_completed(futures):
                 r = future.result()
-                write_text_atomic(STORE / f"W{args.W}_seed{r['seed']}.json",
+                write_text_atomic(store / f"W{args.W}_seed{r['seed']}.json",
                                   json.dumps(r, indent=1) + "\n")
-                (STORE / f"W{args.W}_seed{r['seed']}.journal").unlink(missing_ok=True)
+                (store / f"W{args.W}_seed{r['seed']}.journal").unlink(missing_ok=True)
                 print(f"seed {r['seed']}: gamma_c = {r['gamma_c']:.9f}, K_c = {r['K_c']:.5f}, "
                       f"{r['cpu_seconds'] / 60:.1f} min CPU", flush=True)
-    print(table(args.W))
+    print(table(args.W, store))
 
 
 if __name__ == "__main__":

@@ -186,11 +186,12 @@ class CriticalStrain:
     seconds         wall time per phase (bracketing, bisection, sweep): the sum of its
                     states' ``seconds`` and of a failed sweep step's (those replayed from a
                     journal included)
-    sweep_stop      None if the sweep reached excess_max; else the ConvergenceError that ended
-                    it (its rows so far are kept; K_c is NaN with fewer than two converged
+    sweep_stop      None if the sweep reached excess_max; else the message of the
+                    ConvergenceError that ended it (its rows so far are kept; K_c is NaN with fewer than two converged
                     points)
     bisections      bisection steps done: the protocol's, or fewer when one failed
-    bisection_stop  None, or the ConvergenceError of the trial that ended the bisection early
+    bisection_stop  None, or the message of the ConvergenceError of the trial that ended the
+                    bisection early
                     (gamma_c, bracket and width are those of the steps done)
     """
 

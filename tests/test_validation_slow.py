@@ -1,5 +1,7 @@
 """Slow physics validation against the paper (run with: pytest -m slow -o addopts="" -s).
 
+It runs ``benchmarks/validation.py``, the ensemble script whose table the README shows.
+
 10 triangular networks, z = 3.3, W = 50 (and W = 20), positive shear: mean gamma_c with its
 standard error and mean K_c, next to the published gamma_c ~ 0.27 and K_c ~ 0.01 (the paper's
 Fig. 7b gives K_c normalized by the length density rho = sum l0 / area, so both are shown).
@@ -17,49 +19,34 @@ states just above gamma_c).
 
 from __future__ import annotations
 
-import multiprocessing
+import json
 import os
-from concurrent.futures import ProcessPoolExecutor
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+VALIDATION = Path(__file__).parents[1] / "benchmarks" / "validation.py"
 SEEDS = range(1, 11)
-SETTLE = {20: None, 50: 0.25}
-
-
-def _critical(W: int, seed: int) -> tuple[float, float, float, str]:
-    """(gamma_c, K_c, K_c / rho, report line) of one network, positive shear."""
-    import time
-
-    from lmpfiber.generators import triangular
-    from lmpfiber.lammps import LammpsShear, Minimizer
-    from lmpfiber.protocol import Protocol, critical_strain
-
-    net = triangular(W=W, z=3.3, seed=seed)
-    rho = net.length_density
-    c0 = time.process_time()
-    with LammpsShear(net, minimizer=Minimizer(polish="newton")) as sim:
-        r = critical_strain(sim, Protocol(settle=SETTLE[W]))
-    line = (f"seed {seed}: gamma_c = {r.gamma_c:.9f} (width {r.width:.1e}), K_c = {r.K_c:.5f}, "
-            f"K_c/rho = {r.K_c / rho:.5f}, floppy |sigma| <= {r.floppy_sigma_max:.1e}, "
-            f"{r.minimizations} minimizations, {r.iterations} iterations, "
-            f"{time.process_time() - c0:.0f} s CPU")
-    return r.gamma_c, r.K_c, r.K_c / rho, line
+SETTLE = {20: "off", 50: "0.25"}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("W", [20, 50])
-def test_triangular_z33_gamma_c_and_K_c(W):
-    with ProcessPoolExecutor(max_workers=os.cpu_count(),
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
-        results = list(pool.map(_critical, [W] * len(SEEDS), SEEDS))
-    for *_, line in results:
-        print(line, flush=True)
-    gc, kc, kc_rho = (np.array([r[i] for r in results]) for i in range(3))
+def test_triangular_z33_gamma_c_and_K_c(W, tmp_path):
+    """Runs benchmarks/validation.py (the README's ensemble) into a fresh store."""
+    run = subprocess.run([sys.executable, str(VALIDATION), "--W", str(W), "--seeds",
+                          *map(str, SEEDS), "--workers", str(os.cpu_count()),
+                          "--settle", SETTLE[W], "--store", str(tmp_path)],
+                         capture_output=True, text=True)
+    print(run.stdout, run.stderr[-2000:], flush=True)
+    assert run.returncode == 0
+    rows = [json.loads(p.read_text()) for p in tmp_path.glob(f"W{W}_seed*.json")]
+    assert sorted(r["seed"] for r in rows) == list(SEEDS)
+    gc = np.array([r["gamma_c"] for r in rows])
+    kc_rho = np.array([r["K_c"] / r["rho"] for r in rows])
     sem = gc.std(ddof=1) / np.sqrt(len(gc))
-    print(f"W = {W}: mean gamma_c = {gc.mean():.4f} +- {sem:.4f} (published ~0.27); mean K_c = "
-          f"{kc.mean():.4f} +- {kc.std(ddof=1) / np.sqrt(len(kc)):.4f}, mean K_c/rho = "
-          f"{kc_rho.mean():.4f} (published ~0.01)", flush=True)
     assert abs(gc.mean() - 0.27) < 3 * sem + 0.02
     assert 0.003 < kc_rho.mean() < 0.05
