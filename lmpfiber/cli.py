@@ -257,8 +257,8 @@ def cmd_sample(args) -> None:
         sim = stack.enter_context(LammpsShear(net, minimizer=minimizer, mu=args.mu))
         engine["ftol"] = sim.ftol  # the tolerance used (minimizer ftol None: the default)
         args.output.mkdir(parents=True, exist_ok=True)
-        run = run_bending_sample(sim, bend, protocol, on_step=show) if bending \
-            else run_sample(sim, protocol, on_step=show, journal=journal)
+        run = run_bending_sample(sim, bend, protocol, on_step=show, journal=journal) \
+            if bending else run_sample(sim, protocol, on_step=show, journal=journal)
     bar.close()
     metadata = bending_metadata if bending else sample_metadata
     write_record(path, run.table, metadata(run, network=net, model=model, protocol=protocol,

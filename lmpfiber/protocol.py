@@ -517,23 +517,30 @@ def critical_strain(engine: ShearEngine, protocol: Protocol = Protocol(), *,
 
 
 def _journal(path: str | os.PathLike | None, kind: str, engine: ShearEngine,
-             protocol: Protocol, directions: tuple[int, ...]) -> Journal | None:
+             protocol: Protocol, directions: tuple[int, ...],
+             bending: ShearEngine | None = None) -> Journal | None:
     """The journal at ``path`` (None: no journal) of this run: its header names the kind of
     run, the protocol, directions, network, the engine's type and settings (LAMMPS version
-    included) and the lmpfiber version."""
+    included; those of the ``bending`` engine too, if any) and the lmpfiber version."""
     if path is None:
         return None
     from . import __version__
+    header = {"kind": kind, "protocol": dataclasses.asdict(protocol),
+              "directions": tuple(directions), "network": fingerprint(engine.network),
+              "engine": _engine_settings(engine), "lmpfiber": __version__}
+    if bending is not None:
+        header["bending_engine"] = _engine_settings(bending)
+    return Journal(path, header)
+
+
+def _engine_settings(engine: ShearEngine) -> dict[str, Any]:
     settings = {name: getattr(engine, name) for name in ("mu", "kappa", "ftol", "gtol",
                                                           "maxiter", "newton_maxiter",
                                                           "comm_cutoff", "lammps_version")
                 if hasattr(engine, name)}
     if dataclasses.is_dataclass(getattr(engine, "minimizer", None)):
         settings["minimizer"] = dataclasses.asdict(engine.minimizer)
-    return Journal(path, {"kind": kind, "protocol": dataclasses.asdict(protocol),
-                          "directions": tuple(directions), "network": fingerprint(engine.network),
-                          "engine": {"type": type(engine).__name__, **settings},
-                          "lmpfiber": __version__})
+    return {"type": type(engine).__name__, **settings}
 
 
 def _critical_strains(runner: _Runner, directions: tuple[int, ...]) -> dict[int, CriticalStrain]:
@@ -586,9 +593,7 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
     critical = {d: c for d, (c, _) in results.items()}
     histograms = {d: force_histogram(forces) for d, (_, forces) in results.items()
                   if forces is not None}
-    table = runner.table()
-    failed = sum(f["seconds"] for f in runner.failures)
-    return SampleRun(table, critical, histograms, float(table["seconds"].sum()) + failed)
+    return SampleRun(runner.table(), critical, histograms, _seconds(runner.rows, runner.failures))
 
 
 @dataclass(frozen=True)
@@ -601,7 +606,8 @@ class BendingRun:
     kappa          bending rigidity (energy x length)
     l0             mean rest length (length)
     kappa_reduced  kappa~ = kappa / (mu l0^2)
-    seconds        wall time: ``central`` (finding gamma_c), ``bending`` (the sweeps), ``total``
+    seconds        wall time of the relaxations: ``central`` (finding gamma_c), ``bending``
+                   (the sweeps), ``total`` (those replayed from a journal included)
     """
 
     table: pd.DataFrame
@@ -614,7 +620,8 @@ class BendingRun:
 
 def run_bending_sample(central: ShearEngine, bending: ShearEngine,
                        protocol: Protocol = Protocol(), *, directions: tuple[int, ...] = (1, -1),
-                       on_step: Callable[[dict], None] | None = None) -> BendingRun:
+                       on_step: Callable[[dict], None] | None = None,
+                       journal: str | os.PathLike | None = None) -> BendingRun:
     """Both sides of the central-force gamma_c of one network with bending rigidity.
 
     ``central`` (kappa = 0) and ``bending`` (kappa > 0) hold the same network at gamma = 0.
@@ -622,7 +629,9 @@ def run_bending_sample(central: ShearEngine, bending: ShearEngine,
     then on ``bending``, each direction from the relaxed gamma = 0 state, quasi-static shear
     through gamma_c - s Dgamma for the Dgamma of :meth:`Protocol.excess_strains` below
     |gamma_c|, descending (phase ``below``), and on through gamma_c + s Dgamma, ascending
-    (phase ``above``). A step that does not converge raises ConvergenceError.
+    (phase ``above``). A step that does not converge raises ConvergenceError. ``journal``:
+    file of :class:`lmpfiber.journal.Journal` holding both engines' states, in order; a run
+    killed part-way resumes from it (the caller deletes it once the record is written).
 
     Table: the columns of :func:`run_sample`, with phase initial, below or above; gamma_c is
     the central-force one, excess = s (gamma - gamma_c) < 0 below and > 0 above, and K
@@ -637,13 +646,21 @@ def run_bending_sample(central: ShearEngine, bending: ShearEngine,
                                         f"kappa = {central.kappa!r}")
     if bending.network != central.network:
         raise ParameterError("bending", "must hold the same network as the central engine")
-    t0 = time.perf_counter()
-    critical = _critical_strains(_Runner(central, protocol, on_step), directions)
-    t1 = time.perf_counter()
-    runner = _Runner(bending, protocol, on_step)
+    directions = tuple(_check_direction(d) for d in directions)
+    log = _journal(journal, "run_bending_sample", central, protocol, directions, bending)
+    first = _Runner(central, protocol, on_step, log)
+    critical = _critical_strains(first, directions)
+    runner = _Runner(bending, protocol, on_step, log)
     excess = protocol.excess_strains()
     _each_direction(runner, directions, lambda d: runner.sides(d, critical[d].gamma_c, excess))
-    t2 = time.perf_counter()
-    return BendingRun(runner.table(), critical, kappa, runner.length,
+    table = runner.table()
+    seconds = {"central": _seconds(first.rows, first.failures),
+               "bending": _seconds(runner.rows, runner.failures)}
+    return BendingRun(table, critical, kappa, runner.length,
                       reduced_kappa(kappa, mu, runner.length),
-                      {"central": t1 - t0, "bending": t2 - t1, "total": t2 - t0})
+                      {**seconds, "total": seconds["central"] + seconds["bending"]})
+
+
+def _seconds(rows: list[dict], failures: list[dict]) -> float:
+    """Wall time of a runner's relaxations, its failed ones included."""
+    return float(sum(r["seconds"] for r in rows) + sum(f["seconds"] for f in failures))

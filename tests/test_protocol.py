@@ -4,6 +4,7 @@ solvable chain, and gamma_c of LAMMPS against the scipy reference through the sa
 from __future__ import annotations
 
 import dataclasses
+import pickle
 
 import numpy as np
 import pandas as pd
@@ -12,10 +13,11 @@ import pytest
 from lmpfiber.conventions import force_floor
 from lmpfiber.errors import ConvergenceError, ParameterError
 from lmpfiber.generators import triangular
-from lmpfiber.lammps import LammpsShear
+from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.network import Box, Network
 from lmpfiber.observables import strained_box
-from lmpfiber.protocol import Protocol, critical_modulus, critical_strain, run_sample
+from lmpfiber.protocol import (Protocol, critical_modulus, critical_strain, run_bending_sample,
+                               run_sample)
 from lmpfiber.reference import ReferenceShear
 from lmpfiber.shear import StepResult, differential_modulus
 
@@ -466,3 +468,46 @@ def test_journal_resume_with_lammps_is_exact(tmp_path):
         resumed = run_sample(sim, p, directions=(1,), journal=path)
     _same_tables(full.table, resumed.table)
     assert resumed.critical[1].gamma_c == full.critical[1].gamma_c
+
+
+def _entries(path) -> int:
+    """Entries of a journal file (after its header)."""
+    n = -1
+    with open(path, "rb") as f:
+        try:
+            while True:
+                pickle.load(f)
+                n += 1
+        except EOFError:
+            return n
+
+
+def test_bending_journal_resumes_both_engines_exactly(diluted8, tmp_path):
+    """Killed in the central-force bisection, resumed, killed in the bending sweep below
+    gamma_c, resumed: one journal holds both engines' states in order; the same table and
+    gamma_c as one run, and the resumed runs' seconds include the journal's."""
+    p = Protocol(dgamma=0.05, bisections=6, excess_min=1e-2, excess_max=1e-1, per_decade=1)
+
+    def run(**kwargs):
+        with LammpsShear(diluted8, minimizer=Minimizer(polish="newton")) as central, \
+                LammpsShear(diluted8, kappa=1e-5) as bending:
+            return run_bending_sample(central, bending, p, directions=(1,), **kwargs)
+
+    seen = []
+    full = run(on_step=seen.append)
+    phases = [row["phase"] for row in seen]
+    path = tmp_path / "bend.journal"
+    for kill in (phases.index("bisection") + 2, phases.index("below") + 2):
+        with pytest.raises(_Killed):
+            run(journal=path, on_step=_kill_after(kill))
+        assert _entries(path) == kill  # the killed state was journaled, nothing else
+    relaxed = []
+    resumed = run(journal=path, on_step=relaxed.append)
+    assert [row["phase"] for row in relaxed] == phases  # replayed rows reach on_step too
+    assert _entries(path) == len(phases)  # only the states after the journal were appended
+    resumed = run(journal=path)
+    _same_tables(full.table, resumed.table)
+    assert resumed.critical[1].gamma_c == full.critical[1].gamma_c
+    assert resumed.seconds["total"] == pytest.approx(
+        resumed.seconds["central"] + resumed.seconds["bending"])
+    assert resumed.seconds["bending"] == pytest.approx(resumed.table["seconds"].sum())
