@@ -30,7 +30,7 @@ from pathlib import Path
 from lmpfiber.cli import parse_settle
 from lmpfiber.generators import triangular
 from lmpfiber.lammps import LammpsShear, Minimizer
-from lmpfiber.protocol import PHASES, Protocol, run_sample
+from lmpfiber.protocol import PHASES, SEARCHES, Protocol, run_sample
 
 
 def _logger(c0: float):
@@ -81,6 +81,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--polish", default="newton", help="Minimizer.polish ('none': off)")
     ap.add_argument("--settle", type=parse_settle, default=None,
                     help="Protocol.settle, a number or 'off' (default off)")
+    ap.add_argument("--search", choices=SEARCHES, default="bisection",
+                    help="Protocol.search: trial placement in the bracket (default bisection)")
     ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
     ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
     ap.add_argument("--bracketing-only", action="store_true",
@@ -94,7 +96,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--keep-journal", action="store_true",
                     help="keep the journal after the row is printed (a rerun replays it)")
     args = ap.parse_args(argv)
-    protocol = Protocol(settle=args.settle)
+    protocol = Protocol(settle=args.settle, search=args.search)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
                           newton_maxiter=args.newton_maxiter)
     print(f"protocol: {protocol}; minimizer: {minimizer}; z = {args.z}, seed = {args.seed}\n")

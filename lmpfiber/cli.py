@@ -162,7 +162,7 @@ def cmd_templates(args) -> None:
 
 # -- the paper's protocol (lmpfiber.protocol): critical, sample, plot ----------------------------
 def _add_protocol(p: argparse.ArgumentParser) -> None:
-    from .protocol import Protocol
+    from .protocol import SEARCHES, Protocol
     d = Protocol()
     p.add_argument("--dgamma", type=_positive_float("--dgamma"), default=d.dgamma,
                    help=f"bracketing strain step (default {d.dgamma:g})")
@@ -185,12 +185,16 @@ def _add_protocol(p: argparse.ArgumentParser) -> None:
                    help="declare a bracketing/bisection trial rigid once its stress has "
                         f"settled, factor in (0, 1) (default {CLI_SETTLE:g}, measured faster "
                         "at equal gamma_c, see README); 'off': every trial converges")
+    p.add_argument("--search", choices=SEARCHES, default=d.search,
+                   help="placement of the trials in the bracket: midpoints, or 'interpolated' "
+                        "where the rigid branch crosses the threshold (same final width in "
+                        f"fewer trials near gamma_c, see README; default {d.search})")
 
 
 def _protocol(args):
     from .protocol import Protocol
     names = ("dgamma", "threshold", "bisections", "gamma_max", "retries", "excess_min",
-             "excess_max", "per_decade", "settle")
+             "excess_max", "per_decade", "settle", "search")
     return Protocol(**{n: getattr(args, n) for n in names})
 
 

@@ -45,6 +45,18 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   a trial 3e-8 from gamma_c with sigma ~ 6e-9 stayed at force 2-norm 2.6e-10 for 3.4M
   iterations, ``benchmarks/results/near_critical.md``). A bracketing step that does not
   converge still raises.
+* **Interpolated bisection** (``search="interpolated"``). The same bracket, trials and
+  rigidity test, but a trial is placed where the rigid branch is predicted to cross the
+  threshold instead of at the midpoint: just above gamma_c the stress is smooth and nearly
+  linear, sigma_s ~ K_c (gamma - gamma_c) (K_c finite, the paper's Fig. 2), so interpolating
+  the rigid trials nearest the bracket (inverse quadratic through three, the secant through
+  two) predicts the crossing gamma*, and the trials go to gamma* -/+ half the target width
+  ``dgamma / 2**bisections`` (:func:`interpolated_trial`). Safeguards: the midpoint is used
+  while fewer than two rigid states are known, when the stress does not increase with the
+  strain or the prediction falls outside the bracket, and whenever two trials did not halve
+  the bracket, so the target width is reached in at most 2 ``bisections`` trials. It stops at
+  the target width: the bracket is as narrow as ``bisections`` halvings make it, in fewer
+  trials near gamma_c, where each trial is dear (``benchmarks/results/near_critical.md``).
 * **Sweep.** From the last floppy configuration, shear step-wise to gamma_c + s Dgamma for
   log-spaced Dgamma (``excess_min`` .. ``excess_max``, ``per_decade`` points per decade),
   s = +1 or -1 the direction; each direction has its own gamma_c. A sweep state that stops
@@ -100,6 +112,8 @@ from .shear import ShearEngine, StepResult, differential_modulus
 _SETTLE_DECADE = 0.3
 #: Phases of the protocol, in the order they run for each direction.
 PHASES = ("bracketing", "bisection", "sweep")
+#: Placements of the trials inside the bracket (Protocol.search).
+SEARCHES = ("bisection", "interpolated")
 
 
 @dataclass(frozen=True)
@@ -122,6 +136,9 @@ class Protocol:
     keep_resolved  keep a sweep state that stops short of the force tolerance when its stress
                 is resolved (module docstring, Sweep); False: it is retried and, still
                 unconverged, ends the sweep
+    search      placement of the trials inside the bracket: ``"bisection"`` (midpoints,
+                ``bisections`` of them) or ``"interpolated"`` (module docstring: the same
+                target width dgamma / 2**bisections, in fewer trials near gamma_c)
     """
 
     dgamma: float = 0.01
@@ -137,6 +154,7 @@ class Protocol:
     settle_rungs: int = 5
     settle_margin: float = 1000.0
     keep_resolved: bool = True
+    search: str = "bisection"
 
     def __post_init__(self):
         check_range("dgamma", float(self.dgamma), 0.0, lo_open=True)
@@ -161,6 +179,14 @@ class Protocol:
         if not isinstance(self.keep_resolved, bool):
             raise ParameterError("keep_resolved", f"must be True or False, got "
                                                   f"{self.keep_resolved!r}")
+        if self.search not in SEARCHES:
+            raise ParameterError("search", f"must be one of {', '.join(SEARCHES)}, got "
+                                           f"{self.search!r}")
+
+    @property
+    def target_width(self) -> float:
+        """Width of the final bracket, dgamma / 2**bisections (strain)."""
+        return self.dgamma / 2 ** self.bisections
 
     def excess_strains(self) -> np.ndarray:
         """Sweep grid Dgamma: log-spaced from excess_min to excess_max (both included), about
@@ -189,7 +215,8 @@ class CriticalStrain:
     sweep_stop      None if the sweep reached excess_max; else the message of the
                     ConvergenceError that ended it (its rows so far are kept; K_c is NaN with fewer than two converged
                     points)
-    bisections      bisection steps done: the protocol's, or fewer when one failed
+    bisections      bisection trials done: the protocol's (search "interpolated": as many as
+                    the target width took), or fewer when one failed
     bisection_stop  None, or the message of the ConvergenceError of the trial that ended the
                     bisection early
                     (gamma_c, bracket and width are those of the steps done)
@@ -211,6 +238,36 @@ class CriticalStrain:
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+def interpolated_trial(lo: float, hi: float, rigid: list[tuple[float, float]],
+                       threshold: float, target: float, stalled: bool = False) -> float:
+    """Next trial strain of the interpolated bisection (module docstring), in strain
+    u = s gamma along the shear (lo < hi: floppy and rigid ends of the bracket).
+
+    ``rigid``: (u, s sigma_s) of the rigid states found (hi among them). u* is where
+    s sigma_s = ``threshold`` by inverse quadratic interpolation u(s sigma_s) through the
+    three rigid states nearest the bracket (the secant through two while only two are known,
+    or when the three are not increasing); the trial is u* - target/2 while lo is not yet
+    within target/4 of it, else u* + target/2. The midpoint instead when ``stalled``, with
+    fewer than two rigid states, a stress that does not increase with u, or a trial not inside
+    (lo + target/4, hi - target/4).
+    """
+    mid = 0.5 * (lo + hi)
+    nearest = sorted(rigid)[:3]
+    if stalled or len(nearest) < 2:
+        return mid
+    u, f = np.array(nearest).T
+    if len(u) == 3 and not np.all(np.diff(f) > 0):
+        u, f = u[:2], f[:2]
+    if not f[1] > f[0]:
+        return mid
+    # Lagrange form of u(f) through the points, at f = threshold (the secant for two)
+    star = sum(u[i] * np.prod([(threshold - f[j]) / (f[i] - f[j])
+                               for j in range(len(u)) if j != i]) for i in range(len(u)))
+    trial = star - 0.5 * target if star - 0.5 * target - lo > 0.25 * target \
+        else star + 0.5 * target
+    return float(trial) if lo + 0.25 * target < trial < hi - 0.25 * target else mid
 
 
 def critical_modulus(gamma: np.ndarray, sigma: np.ndarray) -> float:
@@ -380,8 +437,18 @@ class _Runner:
             floppy, lo = eng.save_state(), gamma
 
         bisection_stop, bisected = None, 0
-        for _ in range(p.bisections):
-            mid = 0.5 * (lo + hi)
+        interpolated = p.search == "interpolated"
+        branch = [(direction * hi, direction * step.sigma(self.component))]  # rigid (u, s sigma)
+        widths = [abs(hi - lo)]
+        for _ in range(2 * p.bisections + 1 if interpolated else p.bisections):
+            if interpolated:
+                if widths[-1] <= p.target_width * (1 + 1e-9):
+                    break
+                stalled = len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
+                mid = direction * interpolated_trial(direction * lo, direction * hi, branch,
+                                                     p.threshold, p.target_width, stalled)
+            else:
+                mid = 0.5 * (lo + hi)
             eng.restore_state(floppy)
             try:
                 step, rigid = self.relaxed(mid, "bisection", direction, settle=True)
@@ -391,9 +458,11 @@ class _Runner:
             bisected += 1
             if rigid:
                 hi = mid
+                branch.append((direction * mid, direction * step.sigma(self.component)))
             else:
                 floppy_max = max(floppy_max, abs(step.sigma(self.component)))
                 floppy, lo = eng.save_state(), mid
+            widths.append(abs(hi - lo))
         spent = self.rows[first_row:]
 
         gamma_c = 0.5 * (lo + hi)

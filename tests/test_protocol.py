@@ -17,7 +17,7 @@ from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.network import Box, Network
 from lmpfiber.observables import strained_box
 from lmpfiber.protocol import (Protocol, critical_modulus, critical_strain, run_bending_sample,
-                               run_sample)
+                               run_sample, interpolated_trial)
 from lmpfiber.reference import ReferenceShear
 from lmpfiber.shear import StepResult, differential_modulus
 
@@ -36,9 +36,10 @@ class Analytic:
     mu, kappa = 1.0, 0.0
 
     def __init__(self, network: Network, gamma_c: float, K_c: float, unconverged=None,
-                 residue: float = 0.0, stuck: float = 0.0, stalled: float = 1e-11):
+                 residue: float = 0.0, stuck: float = 0.0, stalled: float = 1e-11,
+                 power: float = 1.0):
         self.network, self.gc, self.kc, self.residue = network, gamma_c, K_c, residue
-        self.stuck, self.stalled = stuck, stalled
+        self.stuck, self.stalled, self.power = stuck, stalled, power
         self.unconverged = dict(unconverged or {})
         self._gamma, self.steps, self.restored, self._left = 0.0, [], [], 0
         self.loosens: list[float] = []
@@ -53,7 +54,8 @@ class Analytic:
 
     def _result(self, loosen: float) -> StepResult:
         self._left -= 1
-        s = (1 if self._gamma >= 0 else -1) * self.kc * max(abs(self._gamma) - self.gc, 0.0)
+        s = (1 if self._gamma >= 0 else -1) * self.kc * max(abs(self._gamma) - self.gc,
+                                                             0.0) ** self.power
         s += self.residue * loosen + (self.stuck if loosen > 1 else 0.0)
         converged = self._left < 0
         f = 1e-12 * loosen if converged else self.stalled
@@ -110,6 +112,54 @@ def test_bisection_restarts_from_last_floppy_state(small, direction):
     assert floppy == r.gamma_lo and eng.restored[-1] == r.gamma_lo
     # the K_c sweep starts from the last floppy state, at gamma_c +- 1e-6
     assert eng.steps[33] == (r.gamma_lo, pytest.approx(r.gamma_c + direction * 1e-6))
+
+
+def test_interpolated_trial_placement():
+    t, thr = 1e-8, 1e-9
+    rigid = [(0.3, 2e-3 + thr), (0.2, 1e-3 + thr)]  # slope 0.01: threshold crossed at 0.1
+    assert interpolated_trial(0.0, 0.2, rigid, thr, t) == pytest.approx(0.1 - t / 2, abs=1e-15)
+    # lo already at the lower target: the trial closes the bracket from above
+    assert interpolated_trial(0.1 - 0.4 * t, 0.2, rigid, thr, t) == pytest.approx(0.1 + t / 2,
+                                                                                 abs=1e-15)
+    # three states: inverse quadratic, exact for u quadratic in sigma (sigma = sqrt(u - 0.1))
+    curved = [(0.1 + x, np.sqrt(x) + thr) for x in (0.01, 0.04, 0.09, 0.16)]
+    assert interpolated_trial(0.0, 0.11, curved, thr, t) == pytest.approx(0.1 - t / 2,
+                                                                          abs=1e-12)
+    # not increasing over three: the secant through the two nearest (crossing at 0.1)
+    kinked = [(0.2, 1e-3 + thr), (0.3, 2e-3 + thr), (0.4, 1e-3)]
+    assert interpolated_trial(0.0, 0.2, kinked, thr, t) == pytest.approx(0.1 - t / 2,
+                                                                         abs=1e-15)
+    for lo, hi, pts, stalled in [(0.0, 0.2, rigid[:1], False),  # one rigid state: midpoint
+                                 (0.0, 0.2, rigid, True),  # two trials did not halve it
+                                 (0.0, 0.2, [(0.3, 1e-3), (0.2, 2e-3)], False),  # decreasing
+                                 (0.1 + t, 0.2, rigid, False)]:  # crossing below lo
+        assert interpolated_trial(lo, hi, pts, thr, t, stalled) == 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("power, most", [(1.0, 4), (0.5, 8), (1.2, 16), (2.0, 16)])
+@pytest.mark.parametrize("direction", [1, -1])
+def test_interpolated_search_reaches_the_bisection_width(small, direction, power, most):
+    """sigma = K (gamma - gamma_c)^power: linear (the paper's K_c jump), concave, convex."""
+    gc, kc = 0.123456789, 0.05
+    bis = critical_strain(Analytic(small, gc, kc, power=power), Protocol(bisections=20),
+                          direction=direction)
+    eng = Analytic(small, gc, kc, power=power)
+    r = critical_strain(eng, Protocol(bisections=20, search="interpolated"),
+                        direction=direction)
+    true = direction * (gc + (1e-9 / kc) ** (1 / power))
+    assert abs(r.gamma_lo) < abs(true) <= abs(r.gamma_hi)
+    assert r.width <= 0.01 / 2 ** 20 * (1 + 1e-9) and r.bisection_stop is None
+    assert r.bisections <= most  # bisection: 20
+    assert abs(r.gamma_c - bis.gamma_c) <= 0.5 * (r.width + bis.width)
+    if power == 1.0:  # (curved: K at gamma_c+ depends on where in the bracket gamma_c is)
+        assert r.K_c == pytest.approx(kc, rel=1e-8)
+    # every trial starts from the largest floppy strain seen so far (as in bisection)
+    floppy = 0.12 * direction
+    for start, target in eng.steps[13:13 + r.bisections]:
+        assert start == floppy
+        if abs(target) < abs(true):
+            floppy = target
+    assert floppy == r.gamma_lo
 
 
 @pytest.mark.parametrize("residue", [0.0, 1e-13, -1e-13])
@@ -252,7 +302,8 @@ def test_rigid_at_zero_and_never_rigid_are_errors(small):
     ({"keep_resolved": 1}, "keep_resolved"),
     ({"bisections": 5, "excess_min": 1e-4}, "excess_min"), ({"settle": 1.0}, "settle"),
     ({"settle": 0.0}, "settle"), ({"settle_rungs": 1}, "settle_rungs"),
-    ({"settle_margin": float("inf")}, "settle_margin"), ({"settle_margin": -1}, "settle_margin")])
+    ({"settle_margin": float("inf")}, "settle_margin"), ({"settle_margin": -1}, "settle_margin"),
+    ({"search": "newton"}, "search")])
 def test_protocol_validation(kwargs, name):
     with pytest.raises(ParameterError, match=f"^{name}:"):
         Protocol(**kwargs)
