@@ -32,9 +32,11 @@ def _critical(net, minimizer, protocol=PROTOCOL):
     return result, rows
 
 
-def test_newton_agrees_with_fire_on_gamma_c_and_sigma(network):
+@pytest.mark.parametrize("newton_cost", [0.0, 300.0])
+def test_newton_agrees_with_fire_on_gamma_c_and_sigma(network, newton_cost):
     fire, fire_rows = _critical(network, Minimizer(style="fire", ftol=1e-12, polish=None))
-    newton, newton_rows = _critical(network, Minimizer(style="fire", ftol=1e-12, polish="newton"))
+    newton, newton_rows = _critical(network, Minimizer(style="fire", ftol=1e-12, polish="newton",
+                                                       newton_cost=newton_cost))
     assert 0.15 < fire.gamma_c < 0.25
     assert newton.gamma_c == pytest.approx(fire.gamma_c, rel=1e-6)
     assert [r["gamma"] for r in newton_rows] == [r["gamma"] for r in fire_rows]
@@ -65,6 +67,20 @@ def test_settled_rigidity_agrees_with_converged_trials(network):
     for a, b in zip(full_rows, fast_rows):
         assert b["settled"] or b["fnorm"] <= 1e-12
     assert sum(r["iterations"] for r in fast_rows) < sum(r["iterations"] for r in full_rows)
+
+
+def test_interpolated_search_agrees_with_bisection(network):
+    """Same rigidity test, trials placed by interpolation: the brackets overlap (both hold the
+    threshold crossing), K_c the same, in fewer trials."""
+    minimizer = Minimizer(polish="newton")
+    bis, _ = _critical(network, minimizer)
+    fast, rows = _critical(network, minimizer, dataclasses.replace(PROTOCOL,
+                                                                   search="interpolated"))
+    assert fast.width <= PROTOCOL.target_width * (1 + 1e-9)
+    assert abs(fast.gamma_c - bis.gamma_c) <= 0.5 * (fast.width + bis.width)
+    assert fast.K_c == pytest.approx(bis.K_c, rel=1e-3)
+    assert fast.bisections < bis.bisections == PROTOCOL.bisections
+    assert sum(r["phase"] == "bisection" for r in rows) == fast.bisections
 
 
 @pytest.mark.parametrize("polish", [None, "newton"])
