@@ -118,24 +118,22 @@ def test_newton_ladder_escalates(network):
     assert sum(budgets) + newton < step.iterations <= sum(budgets) + newton + 30 * 9
 
 
-def test_newton_cost_bounds_the_newton_share(network):
-    """With newton_cost, Newton attempts before the last rung stay within newton_first +
-    FIRE's iterations / newton_cost: a huge cost leaves the first attempt only."""
+def test_newton_cost_skips_attempts_where_fire_is_quick(network):
+    """With newton_cost, a rung FIRE reached in fewer than newton_cost x cap iterations gets
+    no Newton attempt: the ladder runs FIRE on down to ftol; same state to round-off."""
     def relaxed(**kwargs):
-        with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-5,
-                                                      newton_first=1, newton_maxiter=9,
+        with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-7,
                                                       **kwargs)) as sim:
             sim.relax()
-            return sim.step_to(0.3)  # rigid: attempts fail, FIRE finishes the ladder
+            return sim.step_to(0.05)  # floppy: FIRE reaches each rung in few iterations
 
-    every, few = relaxed(), relaxed(newton_cost=1e9)
-    assert every.converged and few.converged and every.fnorm <= 1e-12 >= few.fnorm
-    caps = [int(n) for n in re.findall(r"newton \((\d+) it\)", every.stop)]
-    assert len(caps) >= 3  # as in test_newton_ladder_escalates
-    assert [int(n) for n in re.findall(r"newton \((\d+) it\)", few.stop)] == [1]
-    rungs = [run for run in few.stop.split("; ") if run.startswith("fire")]
-    assert rungs[0].startswith("fire to 1e-05") and rungs[-1].startswith("fire to 1e-12")
-    assert few.sigma("xy") == pytest.approx(every.sigma("xy"), rel=1e-6)
+    every, quick = relaxed(), relaxed(newton_cost=1e6)
+    assert every.converged and quick.converged
+    assert "newton" in every.stop and "newton" not in quick.stop
+    fire = [run for run in quick.stop.split("; ")]
+    assert fire[0] == "fire to 1e-07: force tolerance" and fire[-1].startswith("fire to 1e-12")
+    assert len(fire) == 6  # the rungs 1e-7 .. 1e-12, one FIRE run each
+    assert abs(quick.sigma("xy")) < 1e-12 and abs(every.sigma("xy")) < 1e-12
 
 
 def test_newton_result_is_lammps_own_evaluation(network):

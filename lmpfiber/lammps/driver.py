@@ -180,8 +180,8 @@ class LammpsShear:
     def _newton_minimize(self, ftol: float) -> dict:
         """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes to a
         rung (newton_ftol first, then 10x tighter, ending at ``ftol``) and Newton tries to
-        finish from there (before the last rung only while Newton's iterations stay within
-        newton_first + style's / newton_cost, if newton_cost > 0). Each failed attempt triples the next one's iteration cap
+        finish from there (before the last rung only if ``style`` spent newton_cost x cap
+        iterations reaching it). Each failed attempt triples the next one's iteration cap
         (newton_first, ... up to newton_maxiter). At the last rung ``style`` runs at most
         newton_after x cap / newton_first iterations between attempts (20k .. 200k), so a
         stalled ``style`` hands back to Newton. A failed attempt is not wasted: near gamma_c
@@ -194,7 +194,6 @@ class LammpsShear:
         rung = max(ftol, m.newton_ftol)
         first = min(m.newton_first, m.newton_maxiter)
         failed = 0
-        newton_its = 0  # Newton iterations of this minimization (the rest are style's)
         while True:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
@@ -207,21 +206,17 @@ class LammpsShear:
                 self._set(ftol=ftol, maxiter=m.maxiter)
             more = self._minimize_summary()
             stops.append(f"{m.style} to {rung:g}: {more['stop']}")
+            quick = not last and more["iterations"] < m.newton_cost * cap
             more["iterations"] += info["iterations"]
             more["evaluations"] += info["evaluations"]
             info = more
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
                     or (last and not info["stop"].startswith("max iterations"))):
                 break
-            style_its = info["iterations"] - newton_its
-            if not last and m.newton_cost > 0 and \
-                    newton_its + cap > first + style_its / m.newton_cost:
-                # Newton has had its share of this minimization: style goes on to the next rung
+            if quick:  # style reached this rung cheaply: on to the next, no Newton attempt
                 rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung
                 continue
-            before = info["iterations"]
             info = self._newton(info, stops, ftol, cap)
-            newton_its += info["iterations"] - before
             if info["fnorm"] <= ftol:
                 break
             failed += 1

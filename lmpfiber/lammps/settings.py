@@ -49,13 +49,12 @@ class Minimizer:
                     attempts, growing with the attempt cap (newton_after x cap / newton_first:
                     20k, 60k, 180k, 200k): a stalled ``style`` hands back to Newton instead of
                     running to maxiter
-    newton_cost     ``style`` iterations one Newton iteration is taken to cost (>= 0; ~300
-                    at W = 50). At a rung before the last, Newton is tried only while the
-                    Newton iterations of the minimization, this attempt's cap included, stay
-                    within newton_first + (``style`` iterations so far) / newton_cost, so where
-                    ``style`` is quick (floppy states) the ladder goes on to the next rung
-                    without attempts that cost more than all of ``style``'s work; where it
-                    crawls the attempts go on. 0: an attempt at every rung
+    newton_cost     ``style`` iterations one Newton iteration is taken to cost (>= 0). At a rung
+                    before the last, Newton is tried only if ``style`` spent at least
+                    newton_cost x cap iterations reaching it (cap: the attempt's iteration
+                    cap), so where ``style`` is quick the ladder goes on to the next rung
+                    without an attempt that would cost more than it saves. 0: an attempt at
+                    every rung
     """
 
     style: str = "fire"
