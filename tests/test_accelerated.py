@@ -32,11 +32,9 @@ def _critical(net, minimizer, protocol=PROTOCOL):
     return result, rows
 
 
-@pytest.mark.parametrize("newton_cost", [0.0, 300.0])
-def test_newton_agrees_with_fire_on_gamma_c_and_sigma(network, newton_cost):
+def test_newton_agrees_with_fire_on_gamma_c_and_sigma(network):
     fire, fire_rows = _critical(network, Minimizer(style="fire", ftol=1e-12, polish=None))
-    newton, newton_rows = _critical(network, Minimizer(style="fire", ftol=1e-12, polish="newton",
-                                                       newton_cost=newton_cost))
+    newton, newton_rows = _critical(network, Minimizer(style="fire", ftol=1e-12, polish="newton"))
     assert 0.15 < fire.gamma_c < 0.25
     assert newton.gamma_c == pytest.approx(fire.gamma_c, rel=1e-6)
     assert [r["gamma"] for r in newton_rows] == [r["gamma"] for r in fire_rows]
@@ -118,24 +116,6 @@ def test_newton_ladder_escalates(network):
     assert sum(budgets) + newton < step.iterations <= sum(budgets) + newton + 30 * 9
 
 
-def test_newton_cost_skips_attempts_where_fire_is_quick(network):
-    """With newton_cost, a rung FIRE reached in fewer than newton_cost x cap iterations gets
-    no Newton attempt: the ladder runs FIRE on down to ftol; same state to round-off."""
-    def relaxed(**kwargs):
-        with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-7,
-                                                      **kwargs)) as sim:
-            sim.relax()
-            return sim.step_to(0.05)  # floppy: FIRE reaches each rung in few iterations
-
-    every, quick = relaxed(), relaxed(newton_cost=1e6)
-    assert every.converged and quick.converged
-    assert "newton" in every.stop and "newton" not in quick.stop
-    fire = [run for run in quick.stop.split("; ")]
-    assert fire[0] == "fire to 1e-07: force tolerance" and fire[-1].startswith("fire to 1e-12")
-    assert len(fire) == 6  # the rungs 1e-7 .. 1e-12, one FIRE run each
-    assert abs(quick.sigma("xy")) < 1e-12 and abs(every.sigma("xy")) < 1e-12
-
-
 def test_newton_result_is_lammps_own_evaluation(network):
     with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-6)) as sim:
         sim.relax()
@@ -161,9 +141,7 @@ def test_newton_refuses_bending(network):
                                           ({"newton_maxiter": 0}, "newton_maxiter"),
                                           ({"newton_maxiter": 2.5}, "newton_maxiter"),
                                           ({"newton_first": 0}, "newton_first"),
-                                          ({"newton_first": 1.5}, "newton_first"),
-                                          ({"newton_cost": -1.0}, "newton_cost"),
-                                          ({"newton_cost": float("inf")}, "newton_cost")])
+                                          ({"newton_first": 1.5}, "newton_first")])
 def test_bad_newton_settings(kwargs, name):
     with pytest.raises(ParameterError, match=name):
         Minimizer(**kwargs)

@@ -180,8 +180,7 @@ class LammpsShear:
     def _newton_minimize(self, ftol: float) -> dict:
         """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes to a
         rung (newton_ftol first, then 10x tighter, ending at ``ftol``) and Newton tries to
-        finish from there (before the last rung only if ``style`` spent newton_cost x cap
-        iterations reaching it). Each failed attempt triples the next one's iteration cap
+        finish from there. Each failed attempt triples the next one's iteration cap
         (newton_first, ... up to newton_maxiter). At the last rung ``style`` runs at most
         newton_after x cap / newton_first iterations between attempts (20k .. 200k), so a
         stalled ``style`` hands back to Newton. A failed attempt is not wasted: near gamma_c
@@ -206,16 +205,12 @@ class LammpsShear:
                 self._set(ftol=ftol, maxiter=m.maxiter)
             more = self._minimize_summary()
             stops.append(f"{m.style} to {rung:g}: {more['stop']}")
-            quick = not last and more["iterations"] < m.newton_cost * cap
             more["iterations"] += info["iterations"]
             more["evaluations"] += info["evaluations"]
             info = more
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
                     or (last and not info["stop"].startswith("max iterations"))):
                 break
-            if quick:  # style reached this rung cheaply: on to the next, no Newton attempt
-                rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung
-                continue
             info = self._newton(info, stops, ftol, cap)
             if info["fnorm"] <= ftol:
                 break

@@ -49,12 +49,6 @@ class Minimizer:
                     attempts, growing with the attempt cap (newton_after x cap / newton_first:
                     20k, 60k, 180k, 200k): a stalled ``style`` hands back to Newton instead of
                     running to maxiter
-    newton_cost     ``style`` iterations one Newton iteration is taken to cost (>= 0). At a rung
-                    before the last, Newton is tried only if ``style`` spent at least
-                    newton_cost x cap iterations reaching it (cap: the attempt's iteration
-                    cap), so where ``style`` is quick the ladder goes on to the next rung
-                    without an attempt that would cost more than it saves. 0: an attempt at
-                    every rung
     """
 
     style: str = "fire"
@@ -69,7 +63,6 @@ class Minimizer:
     newton_first: int = 20
     newton_maxiter: int = 200
     newton_after: int = 20_000
-    newton_cost: float = 0.0
 
     def __post_init__(self):
         if self.style not in MIN_STYLES:
@@ -87,7 +80,6 @@ class Minimizer:
         check_range("newton_ftol", self.newton_ftol, 0.0, None, lo_open=True)
         for name in ("newton_first", "newton_maxiter", "newton_after"):
             check_integer(name, getattr(self, name), 1)
-        check_range("newton_cost", self.newton_cost, 0.0, float("inf"), hi_open=True)
         if self.dt is not None:
             check_range("dt", self.dt, 0.0, None, lo_open=True)
 
