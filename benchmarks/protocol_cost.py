@@ -2,7 +2,7 @@
 
     python benchmarks/protocol_cost.py --W 20 50 100 --seed 1 [--z 3.3] [--min fire]
         [--polish newton] [--settle 0.25] [--newton-maxiter 200] [--log] [--bracketing-only]
-        [--direction 1|-1]
+        [--direction 1|-1] [--search bisection|interpolated] [--journal DIR [--keep-journal]]
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
@@ -16,7 +16,9 @@ bracketing state (of ``--direction``, default +1) and prints that part's cost an
 memory instead: it shows that a large network (W = 200) runs, where a whole sample would not
 fit the time. ``--direction`` runs one shear direction only (each starts from the relaxed
 gamma = 0 state, so the two directions of a large sample can run as two processes; their
-CPU times add up).
+CPU times add up). ``--journal DIR`` keeps one journal per run there (named by size, z, seed,
+direction and a non-default search), so a killed run resumes; ``--keep-journal`` keeps it
+after the row is printed, so that a rerun replays the finished run.
 """
 
 from __future__ import annotations
@@ -96,6 +98,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--keep-journal", action="store_true",
                     help="keep the journal after the row is printed (a rerun replays it)")
     args = ap.parse_args(argv)
+    if args.keep_journal and args.journal is None:
+        ap.error("--keep-journal needs --journal DIR")
     protocol = Protocol(settle=args.settle, search=args.search)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
                           newton_maxiter=args.newton_maxiter)
@@ -119,7 +123,9 @@ def main(argv: list[str] | None = None) -> None:
         with LammpsShear(net, minimizer=minimizer) as sim:
             directions = (1, -1) if args.direction is None else (args.direction,)
             journal = None if args.journal is None else (
-                args.journal / f"W{W}_z{args.z:g}_seed{args.seed}_d{args.direction or 0}.journal")
+                args.journal / (f"W{W}_z{args.z:g}_seed{args.seed}_d{args.direction or 0}"
+                                + ("" if args.search == "bisection" else f"_{args.search}")
+                                + ".journal"))
             run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None,
                              directions=directions, journal=journal)
         total, cpu = run.seconds, time.process_time() - c0

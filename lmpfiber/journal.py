@@ -20,7 +20,7 @@ import os
 import pickle
 from collections import deque
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -38,14 +38,16 @@ def fingerprint(network: Network) -> str:
 
 class Journal:
     """The journal file at ``path`` of the run described by ``header`` (a picklable dict
-    compared with ``==``); created if missing, else read (``replay`` holds its entries)."""
+    compared with ``==``, after ``complete`` fills in what an older writer left out); created
+    if missing, else read (``replay`` holds its entries)."""
 
-    def __init__(self, path: str | os.PathLike, header: dict[str, Any]):
+    def __init__(self, path: str | os.PathLike, header: dict[str, Any],
+                 complete: Callable[[Any], Any] | None = None):
         self.path = Path(path)
         self.replay: deque[dict[str, Any]] = deque()
         if self.path.exists():
             found, entries, good = self._read()
-            if found != header:
+            if (found if complete is None else complete(found)) != header:
                 raise ParameterError("journal", f"{self.path} belongs to another run (its "
                                      "header, the protocol, directions, network, engine or "
                                      "versions, differs); remove it (lmpfiber sample: "

@@ -53,10 +53,11 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   two) predicts the crossing gamma*, and the trials go to gamma* -/+ half the target width
   ``dgamma / 2**bisections`` (:func:`interpolated_trial`). Safeguards: the midpoint is used
   while fewer than two rigid states are known, when the stress does not increase with the
-  strain or the prediction falls outside the bracket, and whenever two trials did not halve
-  the bracket, so the target width is reached in at most 2 ``bisections`` trials. It stops at
-  the target width: the bracket is as narrow as ``bisections`` halvings make it, in fewer
-  trials near gamma_c, where each trial is dear (``benchmarks/results/near_critical.md``).
+  strain or the prediction falls outside the bracket, and whenever the bracket is wider than
+  the schedule dgamma / 2**(n // 2) after n trials would have it, so the target width is
+  reached in at most 2 ``bisections`` trials (on a concave branch the predictions fall short
+  and it can take more trials than bisection). It stops at the target width: the bracket is as
+  narrow as ``bisections`` halvings make it (``benchmarks/results/near_critical.md``).
 * **Sweep.** From the last floppy configuration, shear step-wise to gamma_c + s Dgamma for
   log-spaced Dgamma (``excess_min`` .. ``excess_max``, ``per_decade`` points per decade),
   s = +1 or -1 the direction; each direction has its own gamma_c. A sweep state that stops
@@ -216,7 +217,7 @@ class CriticalStrain:
                     ConvergenceError that ended it (its rows so far are kept; K_c is NaN with fewer than two converged
                     points)
     bisections      bisection trials done: the protocol's (search "interpolated": as many as
-                    the target width took), or fewer when one failed
+                    the target width took, at most twice that), or fewer when one failed
     bisection_stop  None, or the message of the ConvergenceError of the trial that ended the
                     bisection early
                     (gamma_c, bracket and width are those of the steps done)
@@ -249,7 +250,8 @@ def interpolated_trial(lo: float, hi: float, rigid: list[tuple[float, float]],
     s sigma_s = ``threshold`` by inverse quadratic interpolation u(s sigma_s) through the
     three rigid states nearest the bracket (the secant through two while only two are known,
     or when the three are not increasing); the trial is u* - target/2 while lo is not yet
-    within target/4 of it, else u* + target/2. The midpoint instead when ``stalled``, with
+    within target/4 of it, else u* + target/2. The midpoint instead when ``stalled`` (the
+    caller's halving schedule), with
     fewer than two rigid states, a stress that does not increase with u, or a trial not inside
     (lo + target/4, hi - target/4).
     """
@@ -440,11 +442,13 @@ class _Runner:
         interpolated = p.search == "interpolated"
         branch = [(direction * hi, direction * step.sigma(self.component))]  # rigid (u, s sigma)
         widths = [abs(hi - lo)]
-        for _ in range(2 * p.bisections + 1 if interpolated else p.bisections):
+        for n in range(2 * p.bisections if interpolated else p.bisections):
             if interpolated:
-                if widths[-1] <= p.target_width * (1 + 1e-9):
+                if widths[-1] <= p.target_width + 4 * np.spacing(max(abs(lo), abs(hi))):
                     break
-                stalled = len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
+                # behind the schedule width_n <= width_0 / 2**(n // 2): a midpoint keeps it,
+                # so 2 bisections trials reach the target width
+                stalled = widths[-1] > widths[0] / 2 ** ((n + 1) // 2)
                 mid = direction * interpolated_trial(direction * lo, direction * hi, branch,
                                                      p.threshold, p.target_width, stalled)
             else:
@@ -599,7 +603,15 @@ def _journal(path: str | os.PathLike | None, kind: str, engine: ShearEngine,
               "engine": _engine_settings(engine), "lmpfiber": __version__}
     if bending is not None:
         header["bending_engine"] = _engine_settings(bending)
-    return Journal(path, header)
+    return Journal(path, header, _with_protocol_defaults)
+
+
+def _with_protocol_defaults(header: Any) -> Any:
+    """A journal header with the Protocol fields its writer did not have yet set to their
+    defaults (a journal of a run before ``search`` existed was a bisection)."""
+    if not (isinstance(header, dict) and isinstance(header.get("protocol"), dict)):
+        return header
+    return {**header, "protocol": {**dataclasses.asdict(Protocol()), **header["protocol"]}}
 
 
 def _engine_settings(engine: ShearEngine) -> dict[str, Any]:

@@ -136,11 +136,15 @@ def test_interpolated_trial_placement():
         assert interpolated_trial(lo, hi, pts, thr, t, stalled) == 0.5 * (lo + hi)
 
 
-@pytest.mark.parametrize("power, most", [(1.0, 4), (0.5, 8), (1.2, 16), (2.0, 16)])
+@pytest.mark.parametrize("power, most, gc, kc", [
+    (1.0, 4, 0.123456789, 0.05), (0.5, 8, 0.123456789, 0.05), (1.2, 16, 0.123456789, 0.05),
+    (2.0, 16, 0.123456789, 0.05),
+    # infinite slope at gamma_c: the predictions fall short, the halving schedule takes over
+    (0.8, 40, 0.123456789, 0.05), (0.9317, 40, 0.10037991254774097, 0.3246178562096431)])
 @pytest.mark.parametrize("direction", [1, -1])
-def test_interpolated_search_reaches_the_bisection_width(small, direction, power, most):
-    """sigma = K (gamma - gamma_c)^power: linear (the paper's K_c jump), concave, convex."""
-    gc, kc = 0.123456789, 0.05
+def test_interpolated_search_reaches_the_bisection_width(small, direction, power, most, gc, kc):
+    """sigma = K (gamma - gamma_c)^power: linear (the paper's K_c jump), concave, convex;
+    never wider than bisection's bracket, in at most 2 x bisections trials."""
     bis = critical_strain(Analytic(small, gc, kc, power=power), Protocol(bisections=20),
                           direction=direction)
     eng = Analytic(small, gc, kc, power=power)
@@ -154,8 +158,8 @@ def test_interpolated_search_reaches_the_bisection_width(small, direction, power
     if power == 1.0:  # (curved: K at gamma_c+ depends on where in the bracket gamma_c is)
         assert r.K_c == pytest.approx(kc, rel=1e-8)
     # every trial starts from the largest floppy strain seen so far (as in bisection)
-    floppy = 0.12 * direction
-    for start, target in eng.steps[13:13 + r.bisections]:
+    floppy = direction * np.floor(gc / 0.01) * 0.01
+    for start, target in eng.steps[round(gc // 0.01) + 1:][:r.bisections]:
         assert start == floppy
         if abs(target) < abs(true):
             floppy = target
@@ -502,6 +506,29 @@ def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):
     (tmp_path / "empty").write_bytes(b"")
     with pytest.raises(ParameterError, match="^journal: .*not a journal"):
         critical_strain(Analytic(small, 0.05, 0.1), p, journal=tmp_path / "empty")
+
+
+def test_journal_of_an_older_protocol_resumes(small, tmp_path):
+    """A journal whose header lacks a Protocol field added since (``search``) is that field's
+    default: it resumes a bisection, and is refused for an interpolated search."""
+    p = Protocol(bisections=6, excess_min=1e-3)
+    path = tmp_path / "run.journal"
+    with pytest.raises(_Killed):
+        critical_strain(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(8))
+    with open(path, "rb") as f:
+        header = pickle.load(f)
+        rest = f.read()
+    del header["protocol"]["search"]  # as written before the field existed
+    with open(path, "wb") as f:
+        pickle.dump(header, f)
+        f.write(rest)
+    with pytest.raises(ParameterError, match="^journal: .*belongs to another run"):
+        critical_strain(Analytic(small, 0.05, 0.1), dataclasses.replace(p, search="interpolated"),
+                        journal=path)
+    eng, full = Analytic(small, 0.05, 0.1), Analytic(small, 0.05, 0.1)
+    r = critical_strain(eng, p, journal=path)
+    assert r == dataclasses.replace(critical_strain(full, p), seconds=r.seconds)
+    assert len(eng.steps) == len(full.steps) - 7  # 8 states replayed: gamma = 0 and 7 steps
 
 
 def test_journal_resume_with_lammps_is_exact(tmp_path):
