@@ -13,7 +13,9 @@ points for K_c) and is compared with a tight reference run of the same network:
 Strategies: LAMMPS FIRE, CG (``min_modify line backtrack``) and CG with ``line quadratic``
 at ftol 1e-8 ... 1e-12, the accelerated ``newton`` strategy (FIRE to ``newton_ftol``, then
 the reference trust-region Newton, ladder of :class:`lmpfiber.lammps.Minimizer`) and
-``settle`` (``newton`` with the settled-rigidity protocol, ``Protocol(settle=0.25)``).
+``settle`` (``newton`` with the settled-rigidity protocol, ``Protocol(settle=0.25)``) and
+``interpolated`` (``settle`` with the trials placed by interpolation,
+``Protocol(search="interpolated")``).
 ``--models`` adds a small instance of every other model at the paper's z (seed 1): the
 strategies of ``--model-strategies`` against that network's own tightest FIRE run. Reference:
 the tightest plain-FIRE run of each size (W = 20: ftol 1e-13; 1e-14 is below the round-off
@@ -55,9 +57,10 @@ FAMILIES = {
     "cg-quadratic": (dict(style="cg", line="quadratic", polish="fire"), {}),
     "newton": (dict(style="fire", polish="newton"), {}),
     "settle": (dict(style="fire", polish="newton"), dict(settle=0.25)),
+    "interpolated": (dict(style="fire", polish="newton"), dict(settle=0.25, search="interpolated")),
 }
 DEFAULT = ([f"{f}:{t:g}" for f in ("fire", "cg", "cg-quadratic") for t in (1e-8, 1e-10, 1e-12)]
-           + ["newton:1e-10", "newton:1e-12", "settle:1e-12"])
+           + ["newton:1e-10", "newton:1e-12", "settle:1e-12", "interpolated:1e-12"])
 #: The small instance of every other model (seed 1), as ``generate`` keywords.
 MODELS = {
     "mikado": dict(model="mikado", W=12, z=3.3),
@@ -67,7 +70,7 @@ MODELS = {
     "phantom": dict(model="triangular", W=16, z=3.3, phantom=True),
 }
 MODEL_STRATEGIES = ["fire:1e-10", "fire:1e-12", "cg-quadratic:1e-12", "newton:1e-12",
-                    "settle:1e-12"]
+                    "settle:1e-12", "interpolated:1e-12"]
 
 
 def minimizer(name: str) -> Minimizer:
@@ -235,8 +238,9 @@ def main() -> None:
             "max over the bracketing steps with sigma_xy > 1e-8 (sigma_xz in 3D; for settle the "
             "rigid bracketing step is a settled trial, its sigma within the settle bound). "
             "Reference ftol raised above the network's force round-off floor (Mikado). "
-            "newton and settle rows: the session-4 ladder (Newton caps 20, 60, 180, 200 and "
-            "FIRE budget 20k at the last rung); delete cache entries to redo them. "
+            "newton rows: the session-4 ladder (Newton caps 20, 60, 180, 200 and "
+            "FIRE budget 20k at the last rung); settle and interpolated rows: session-6 code "
+            "(aa3889e); delete cache entries to redo them. "
             "Wall times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
     (RESULTS / "accuracy_vs_cost.md").write_text(text)
