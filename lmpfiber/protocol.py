@@ -57,7 +57,11 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   the schedule dgamma / 2**(n // 2) after n trials would have it, so the target width is
   reached in at most 2 ``bisections`` trials (on a concave branch the predictions fall short
   and it can take more trials than bisection). It stops at the target width: the bracket is as
-  narrow as ``bisections`` halvings make it (``benchmarks/results/near_critical.md``).
+  narrow as ``bisections`` halvings make it (``benchmarks/results/near_critical.md``). Its
+  trials restart from other floppy states than bisection's, and near gamma_c the relaxed state
+  depends on that history: W = 100 seed 1, positive shear, its gamma_c is 2.4e-6 (relative)
+  above the bisection's, with the same K_c and sigma(gamma - gamma_c); at W = 50 they agree to
+  2e-9.
 * **Sweep.** From the last floppy configuration, shear step-wise to gamma_c + s Dgamma for
   log-spaced Dgamma (``excess_min`` .. ``excess_max``, ``per_decade`` points per decade),
   s = +1 or -1 the direction; each direction has its own gamma_c. A sweep state that stops
