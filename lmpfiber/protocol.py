@@ -254,10 +254,9 @@ def interpolated_trial(lo: float, hi: float, rigid: list[tuple[float, float]],
     s sigma_s = ``threshold`` by inverse quadratic interpolation u(s sigma_s) through the
     three rigid states nearest the bracket (the secant through two while only two are known,
     or when the three are not increasing); the trial is u* - target/2 while lo is not yet
-    within target/4 of it, else u* + target/2. The midpoint instead when ``stalled`` (the
-    caller's halving schedule), with
-    fewer than two rigid states, a stress that does not increase with u, or a trial not inside
-    (lo + target/4, hi - target/4).
+    within target/4 of it, else u* + target/2. The midpoint instead when ``stalled`` (behind
+    the caller's halving schedule), with fewer than two rigid states, a stress that does not
+    increase with u, or a trial not inside (lo + target/4, hi - target/4).
     """
     mid = 0.5 * (lo + hi)
     nearest = sorted(rigid)[:3]
@@ -445,14 +444,14 @@ class _Runner:
         bisection_stop, bisected = None, 0
         interpolated = p.search == "interpolated"
         branch = [(direction * hi, direction * step.sigma(self.component))]  # rigid (u, s sigma)
-        widths = [abs(hi - lo)]
+        width0 = abs(hi - lo)
         for n in range(2 * p.bisections if interpolated else p.bisections):
             if interpolated:
-                if widths[-1] <= p.target_width + 4 * np.spacing(max(abs(lo), abs(hi))):
+                if abs(hi - lo) <= p.target_width + 4 * np.spacing(max(abs(lo), abs(hi))):
                     break
                 # behind the schedule width_n <= width_0 / 2**(n // 2): a midpoint keeps it,
                 # so 2 bisections trials reach the target width
-                stalled = widths[-1] > widths[0] / 2 ** ((n + 1) // 2)
+                stalled = abs(hi - lo) > width0 / 2 ** ((n + 1) // 2)
                 mid = direction * interpolated_trial(direction * lo, direction * hi, branch,
                                                      p.threshold, p.target_width, stalled)
             else:
@@ -470,7 +469,6 @@ class _Runner:
             else:
                 floppy_max = max(floppy_max, abs(step.sigma(self.component)))
                 floppy, lo = eng.save_state(), mid
-            widths.append(abs(hi - lo))
         spent = self.rows[first_row:]
 
         gamma_c = 0.5 * (lo + hi)
