@@ -209,7 +209,8 @@ def cmd_critical(args) -> None:
     try:
         with LammpsShear(net, minimizer=_minimizer(args), mu=args.mu) as sim:
             result = critical_strain(sim, protocol, direction=-1 if args.negative else 1,
-                                     on_step=_show(bar), journal=args.journal)
+                                     on_step=_show(bar, protocol.bisections),
+                                     journal=args.journal)
     finally:
         bar.close()
     print(json.dumps({"data": str(args.data), **result.as_dict()}))
@@ -247,7 +248,7 @@ def cmd_sample(args) -> None:
     n = len(protocol.excess_strains())
     per_direction = protocol.bisections + (2 + 2 * n if bending else n)
     bar = _progress(1 + int(bending) + 2 * per_direction, path.stem, args.quiet)
-    show = _show(bar)
+    show = _show(bar, protocol.bisections)
 
     engine = {"name": "lammps", "lammps_version": lammps_version(), "mu": args.mu,
               "minimizer": asdict(minimizer)}
@@ -335,12 +336,25 @@ def _progress(total: int, desc: str, quiet: bool):
     return tqdm(total=total, desc=desc, disable=quiet or None, file=sys.stderr, leave=False)
 
 
-def _show(bar):
-    """Protocol ``on_step`` callback advancing ``bar`` by one relaxed state (bracketing
-    steps, whose number is not known ahead, add to its total)."""
+def _show(bar, trials: int):
+    """Protocol ``on_step`` callback advancing ``bar`` by one relaxed state. The total counts
+    ``trials`` bisection trials per direction: bracketing steps (their number is not known
+    ahead) and trials beyond ``trials`` add to it; the trials a direction does not use (an
+    interpolated search, a bisection stop) leave it when that direction's sweep begins."""
+    done: dict[int, int] = {}  # bisection trials so far, per direction
+    swept: set[int] = set()
+
     def show(row: dict) -> None:
-        if row["phase"] == "bracketing":
+        d, phase = row["direction"], row["phase"]
+        if phase == "bracketing":
             bar.total += 1
+        elif phase == "bisection":
+            done[d] = done.get(d, 0) + 1
+            if done[d] > trials:
+                bar.total += 1
+        elif phase != "initial" and d not in swept:
+            swept.add(d)
+            bar.total -= max(0, trials - done.get(d, 0))
         bar.set_postfix_str(f"{row['direction']:+d} {row['phase']} gamma={row['gamma']:.8g}",
                             refresh=False)
         bar.update(1)

@@ -589,3 +589,32 @@ def test_bending_journal_resumes_both_engines_exactly(diluted8, tmp_path):
     assert resumed.seconds["total"] == pytest.approx(
         resumed.seconds["central"] + resumed.seconds["bending"])
     assert resumed.seconds["bending"] == pytest.approx(resumed.table["seconds"].sum())
+
+
+class _Bar:
+    """Stand-in for the CLI's tqdm bar: total and count only."""
+
+    def __init__(self, total: int):
+        self.total, self.n = total, 0
+
+    def update(self, k: int) -> None:
+        self.n += k
+
+    def set_postfix_str(self, *args, **kwargs) -> None:
+        pass
+
+
+@pytest.mark.parametrize("search, stuck", [("bisection", {}), ("interpolated", {}),
+                                           ("bisection", dict(unconverged={9: 3}, stalled=1e-6))])
+def test_progress_bar_ends_full(small, search, stuck):
+    """The CLI's bar (``lmpfiber.cli._show``) starts from ``bisections`` trials per direction:
+    bracketing steps add to its total, and the trials a direction does not use (an
+    interpolated search, a bisection stop) leave it, so that it ends at its total."""
+    from lmpfiber.cli import _show
+    p = Protocol(bisections=6, excess_min=1e-3, search=search)
+    bar = _Bar(1 + 2 * (p.bisections + len(p.excess_strains())))
+    run = run_sample(Analytic(small, 0.05, 0.1, **stuck), p, on_step=_show(bar, p.bisections))
+    trials = (run.table["phase"] == "bisection").sum()
+    assert trials < 2 * p.bisections if search == "interpolated" or stuck \
+        else trials == 2 * p.bisections
+    assert bar.n == len(run.table) == bar.total

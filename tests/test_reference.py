@@ -314,6 +314,44 @@ def test_shifted_hessian_inertia_and_solve():
     assert again.order is order and again.factor(-2 * lowest * 1.01) is not None
 
 
+@pytest.mark.parametrize("hint", [None, "below", "fit", "above"])
+def test_trust_region_step_from_a_hint(hint):
+    """The step for a trust radius: H + s I positive definite, the step its exact solve with the
+    translation dropped, |step| in [0.7, 1.1] delta. A hint that fits (the shift of the last
+    step) costs no factorization; one below the positive definite range falls back to the
+    smallest positive definite shift, one far above is lowered."""
+    from lmpfiber.reference import engine
+    n = 8  # a compressed chain, bent a little (a saddle, as above)
+    pos = np.stack([np.arange(n, dtype=float), np.zeros(n)], 1)
+    pos += 0.05 * np.random.default_rng(3).standard_normal(pos.shape)
+    ring = np.stack([np.arange(n), (np.arange(n) + 1) % n], 1)
+    net = Network(pos, Box((float(n), float(n))), ring, np.full(n, 1.1))
+    h = hessian(pos, *args_of(net))
+    g = gradient(pos, *args_of(net)).ravel()
+    dense = h.toarray()
+    lowest = np.linalg.eigvalsh(dense).min()
+    assert lowest < -0.01
+    delta = 0.05
+    shifted = engine._ShiftedHessian(h, 1e-9)
+    _, fit_shift = engine._trust_region_step(shifted, g, delta, 2)
+    start = {None: None, "below": -0.5 * lowest, "fit": fit_shift, "above": 1e3}[hint]
+    if hint != "fit":  # a new Hessian: nothing known about it
+        shifted = engine._ShiftedHessian(h, 1e-9, shifted.order)
+    calls = []
+    factor = shifted._factor
+    shifted._factor = lambda s: calls.append(s) or factor(s)
+    step, shift = engine._trust_region_step(shifted, g, delta, 2, start)
+    assert np.linalg.eigvalsh(dense).min() + shift > 0
+    exact = -np.linalg.solve(dense + shift * np.eye(len(g)), g).reshape(-1, 2)
+    np.testing.assert_allclose(step, (exact - exact.mean(axis=0)).ravel(), rtol=1e-8,
+                               atol=1e-12)
+    assert 0.7 * delta <= np.linalg.norm(step) <= 1.1 * delta
+    if hint == "fit":
+        assert calls == [] and shift == fit_shift
+    if hint in ("below", "above"):
+        assert calls[0] == start
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_energy_change_is_exact_where_the_difference_of_totals_is_not(dim):
     """E(x + p) - E(x): equal to the difference of totals for a large step; for a tiny step on

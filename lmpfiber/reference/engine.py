@@ -36,6 +36,10 @@ _SHIFT_ITERATIONS = 10
 _SHIFT_FLOOR = 1e-12
 #: Step halvings of the negative-curvature search.
 _NC_HALVINGS = 20
+#: Shortest accepted trust-region step, in units of the radius, above the smallest positive
+#: definite shift (0.5 made the W = 70 valley descent of near_critical.md 28 % slower per
+#: iteration; 0.7 and 0.9 progress as the exact fit does).
+_STEP_SHORT = 0.7
 
 
 @dataclass(frozen=True)
@@ -206,13 +210,15 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     (H + s I) p = -g by sparse LU, with the shift s >= shift_floor chosen so that H + s I is
     positive definite and |p| is about
     the trust radius (More-Sorensen, Nocedal & Wright Alg. 4.3); the floor regularizes the
-    floppy (zero) modes, and uniform translations are projected out of p. The radius starts
+    floppy (zero) modes, and uniform translations are projected out of p. The search for s
+    starts from the previous step's shift (the Hessian changes little between iterations:
+    W = 70 near gamma_c, 2 LU factorizations per iteration instead of 3.6). The radius starts
     at ``radius`` and follows the ratio of actual to predicted energy change. Within energy
     round-off a step is accepted when it lowers |g|; if it does not and H has an eigenvalue
     below -shift_floor (a saddle), the lowest eigenvector is followed downhill instead.
     """
     g = fun(x)[1]
-    delta, iterations, evaluations, h, order = radius, 0, 1, None, None
+    delta, iterations, evaluations, h, order, shift = radius, 0, 1, None, None, None
     while True:
         if np.linalg.norm(g, ord=order_norm) < gtol:
             return x, iterations, evaluations, ("max force < gtol" if order_norm == np.inf
@@ -225,7 +231,7 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
         if h is None:
             h = _ShiftedHessian(hess(x), shift_floor, order)
             order = h.order
-        step = _trust_region_step(h, g, delta, dim)
+        step, shift = _trust_region_step(h, g, delta, dim, shift)
         size = float(np.linalg.norm(step))
         predicted = float(g @ step + 0.5 * step @ (h.matrix @ step))
         g_new = fun(x + step)[1]
@@ -270,12 +276,19 @@ class _ShiftedHessian:
         self._permuted = h.tocsr()[order][:, order].tocsc()
         self._identity = sp.identity(h.shape[0], format="csc")
         self._pd: tuple[float, Callable[[np.ndarray], np.ndarray]] | None = None
+        self._last: tuple[float, Callable[[np.ndarray], np.ndarray] | None] | None = None
 
     def factor(self, shift: float) -> Callable[[np.ndarray], np.ndarray] | None:
-        """Solver b -> (H + shift I)^-1 b if H + shift I is positive definite, else None.
+        """Solver b -> (H + shift I)^-1 b if H + shift I is positive definite, else None
+        (the last one is kept: asking again for its shift costs nothing).
 
         A symmetric no-pivot LU is L D L^T: by Sylvester's law the pivot signs give the
         inertia."""
+        if self._last is None or self._last[0] != shift:
+            self._last = shift, self._factor(shift)
+        return self._last[1]
+
+    def _factor(self, shift: float) -> Callable[[np.ndarray], np.ndarray] | None:
         try:
             lu = spla.splu((self._permuted + shift * self._identity).tocsc(),
                            permc_spec="NATURAL", diag_pivot_thresh=0.0,
@@ -286,6 +299,14 @@ class _ShiftedHessian:
             return None
         order, inverse = self.order, self._inverse
         return lambda b: lu.solve(b[order])[inverse]
+
+    def start(self, hint: float | None) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
+        """(shift, solver) with H + shift I positive definite: ``hint`` if it is so and above
+        the smallest such shift found so far, else :meth:`positive_definite`."""
+        if hint is not None and (self._pd is None or hint > self._pd[0]):
+            if (solve := self.factor(hint)) is not None:
+                return hint, solve
+        return self.positive_definite()
 
     def positive_definite(self) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
         """Smallest shift_floor * 8^k (k >= 0) making H + shift I positive definite, and
@@ -302,6 +323,10 @@ class _ShiftedHessian:
                                        "definite")
         return self._pd
 
+    def smallest(self, shift: float) -> bool:
+        """Is ``shift`` the smallest positive definite shift (:meth:`positive_definite`)?"""
+        return self._pd is not None and shift <= self._pd[0]
+
 
 def _ordering_shift(h: sp.spmatrix) -> float:
     """A shift making H + shift I safely factorizable (for the ordering only): max |H_ij|
@@ -309,22 +334,28 @@ def _ordering_shift(h: sp.spmatrix) -> float:
     return float(abs(h).sum(axis=1).max()) + 1.0
 
 
-def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
-                       ) -> np.ndarray:
-    """Step -(H + s I)^-1 g with H + s I positive definite and |step| <~ delta (10 %)."""
-    shift, solve = h.positive_definite()
+def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int,
+                       hint: float | None = None) -> tuple[np.ndarray, float]:
+    """(step, shift): step -(H + s I)^-1 g with H + s I positive definite and |step| within
+    [0.7, 1.1] delta (shorter only at the smallest positive definite shift). The search
+    starts at ``hint`` (the previous step's shift) when H + hint I is positive definite, else
+    at the smallest positive definite shift; Newton's method on 1/|p(s)| = 1/delta corrects it."""
+    shift, solve = h.start(hint)
     step = _drop_translation(-solve(g), dim)
     for _ in range(_SHIFT_ITERATIONS):
         size = float(np.linalg.norm(step))
-        if size <= 1.1 * delta:
+        if size <= 1.1 * delta and (size >= _STEP_SHORT * delta or h.smallest(shift)):
             break
-        # Newton step on 1/|p(s)| = 1/delta; from the left it stays positive definite
-        shift += size ** 2 / float(step @ solve(step)) * (size - delta) / delta
-        solve = h.factor(shift)
-        if solve is None:  # round-off; fall back to a gradient-like step of length delta
-            return -delta * _drop_translation(g, dim) / np.linalg.norm(g)
+        # Newton step on 1/|p(s)| = 1/delta: from the left it stays positive definite
+        new = shift + size ** 2 / float(step @ solve(step)) * (size - delta) / delta
+        more = h.factor(new) if new >= h.shift_floor else None
+        if more is None:
+            if size > delta:  # round-off; fall back to a gradient-like step of length delta
+                return -delta * _drop_translation(g, dim) / np.linalg.norm(g), shift
+            new, more = h.positive_definite()  # below the hint: from the smallest shift
+        shift, solve = new, more
         step = _drop_translation(-solve(g), dim)
-    return step
+    return step, shift
 
 
 def _drop_translation(step: np.ndarray, dim: int) -> np.ndarray:
