@@ -316,10 +316,11 @@ def test_shifted_hessian_inertia_and_solve():
 
 @pytest.mark.parametrize("hint", [None, "below", "fit", "above"])
 def test_trust_region_step_from_a_hint(hint):
-    """The step for a trust radius: H + s I positive definite, the step its exact solve with the
-    translation dropped, |step| in [0.7, 1.1] delta. A hint that fits (the shift of the last
-    step) costs no factorization; one below the positive definite range falls back to the
-    smallest positive definite shift, one far above is lowered."""
+    """The step for a trust radius: |step| in [0.7, 1.1] delta, the quadratic model lowered,
+    and the step the exact solve -(H + s I)^-1 g for its shift s (translation dropped) with
+    H + s I positive definite, or a first-order correction of one (to ~|ds|^2). A hint that
+    fits (the shift of the last step) costs at most one factorization; one below the positive
+    definite range or far above is factored first, then corrected."""
     from lmpfiber.reference import engine
     n = 8  # a compressed chain, bent a little (a saddle, as above)
     pos = np.stack([np.arange(n, dtype=float), np.zeros(n)], 1)
@@ -329,27 +330,31 @@ def test_trust_region_step_from_a_hint(hint):
     h = hessian(pos, *args_of(net))
     g = gradient(pos, *args_of(net)).ravel()
     dense = h.toarray()
-    lowest = np.linalg.eigvalsh(dense).min()
-    assert lowest < -0.01
+    eigenvalues = np.linalg.eigvalsh(dense)
+    assert eigenvalues.min() < -0.01
     delta = 0.05
     shifted = engine._ShiftedHessian(h, 1e-9)
     _, fit_shift = engine._trust_region_step(shifted, g, delta, 2)
-    start = {None: None, "below": -0.5 * lowest, "fit": fit_shift, "above": 1e3}[hint]
+    start = {None: None, "below": -0.5 * eigenvalues.min(), "fit": fit_shift,
+             "above": 1e3}[hint]
     if hint != "fit":  # a new Hessian: nothing known about it
         shifted = engine._ShiftedHessian(h, 1e-9, shifted.order)
     calls = []
     factor = shifted._factor
     shifted._factor = lambda s: calls.append(s) or factor(s)
     step, shift = engine._trust_region_step(shifted, g, delta, 2, start)
-    assert np.linalg.eigvalsh(dense).min() + shift > 0
+    size = np.linalg.norm(step)
+    assert 0.7 * delta <= size <= 1.1 * delta and g @ step + 0.5 * step @ dense @ step < 0
+    assert eigenvalues.min() + shift > 0
     exact = -np.linalg.solve(dense + shift * np.eye(len(g)), g).reshape(-1, 2)
-    np.testing.assert_allclose(step, (exact - exact.mean(axis=0)).ravel(), rtol=1e-8,
-                               atol=1e-12)
-    assert 0.7 * delta <= np.linalg.norm(step) <= 1.1 * delta
-    if hint == "fit":
-        assert calls == [] and shift == fit_shift
+    exact = (exact - exact.mean(axis=0)).ravel()
+    assert np.linalg.norm(step - exact) <= 0.3 * size
+    if hint == "fit":  # factored at most once, at the hint (not if the last factorization)
+        assert calls in ([], [fit_shift]) and shift == fit_shift
     if hint in ("below", "above"):
         assert calls[0] == start
+    if shift in calls:  # factored at its shift: the exact solve
+        np.testing.assert_allclose(step, exact, rtol=1e-8, atol=1e-12)
 
 
 @pytest.mark.parametrize("dim", [2, 3])

@@ -211,8 +211,9 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     positive definite and |p| is about
     the trust radius (More-Sorensen, Nocedal & Wright Alg. 4.3); the floor regularizes the
     floppy (zero) modes, and uniform translations are projected out of p. The search for s
-    starts from the previous step's shift (the Hessian changes little between iterations:
-    W = 70 near gamma_c, 2 LU factorizations per iteration instead of 3.6). The radius starts
+    starts from the previous step's shift (the Hessian changes little between iterations),
+    and a first-order correction of the step in s saves most refactorizations (W = 70 near
+    gamma_c: 1.2 LU factorizations per iteration instead of 3.6). The radius starts
     at ``radius`` and follows the ratio of actual to predicted energy change. Within energy
     round-off a step is accepted when it lowers |g|; if it does not and H has an eigenvalue
     below -shift_floor (a saddle), the lowest eigenvector is followed downhill instead.
@@ -336,10 +337,13 @@ def _ordering_shift(h: sp.spmatrix) -> float:
 
 def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int,
                        hint: float | None = None) -> tuple[np.ndarray, float]:
-    """(step, shift): step -(H + s I)^-1 g with H + s I positive definite and |step| within
-    [0.7, 1.1] delta (shorter only at the smallest positive definite shift). The search
+    """(step, shift): step p(s) = -(H + s I)^-1 g with H + s I positive definite and |step|
+    within [0.7, 1.1] delta (shorter only at the smallest positive definite shift). The search
     starts at ``hint`` (the previous step's shift) when H + hint I is positive definite, else
-    at the smallest positive definite shift; Newton's method on 1/|p(s)| = 1/delta corrects it."""
+    at the smallest positive definite shift; Newton's method on 1/|p(s)| = 1/delta corrects s.
+    A correction's step is first taken to first order, p(s) - (s' - s) (H + s I)^-1 p(s), from
+    the factorization at hand; only when that misses the window or does not lower the
+    quadratic model is H + s' I factored."""
     shift, solve = h.start(hint)
     step = _drop_translation(-solve(g), dim)
     for _ in range(_SHIFT_ITERATIONS):
@@ -347,7 +351,13 @@ def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
         if size <= 1.1 * delta and (size >= _STEP_SHORT * delta or h.smallest(shift)):
             break
         # Newton step on 1/|p(s)| = 1/delta: from the left it stays positive definite
-        new = shift + size ** 2 / float(step @ solve(step)) * (size - delta) / delta
+        q = solve(step)
+        new = shift + size ** 2 / float(step @ q) * (size - delta) / delta
+        if new >= h.shift_floor:  # first order in the shift, dp/ds = -q: no factorization
+            guess = _drop_translation(step + (shift - new) * q, dim)
+            if (_STEP_SHORT * delta <= np.linalg.norm(guess) <= 1.1 * delta
+                    and g @ guess + 0.5 * guess @ (h.matrix @ guess) < 0.0):
+                return guess, new
         more = h.factor(new) if new >= h.shift_floor else None
         if more is None:
             if size > delta:  # round-off; fall back to a gradient-like step of length delta
