@@ -238,9 +238,9 @@ def main() -> None:
             "max over the bracketing steps with sigma_xy > 1e-8 (sigma_xz in 3D; for settle the "
             "rigid bracketing step is a settled trial, its sigma within the settle bound). "
             "Reference ftol raised above the network's force round-off floor (Mikado). "
-            "newton rows: the session-4 ladder (Newton caps 20, 60, 180, 200 and "
-            "FIRE budget 20k at the last rung); settle and interpolated rows: session-6 code "
-            "(aa3889e); delete cache entries to redo them. "
+            "newton, settle and interpolated rows: session-7 code (fd8d793: the Newton "
+            "ladder of caps 20, 60, 180, 200 with a FIRE budget of 20k at the last rung, the "
+            "shift search warm-started); delete cache entries to redo them. "
             "Wall times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
     (RESULTS / "accuracy_vs_cost.md").write_text(text)
