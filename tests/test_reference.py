@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.optimize as so
+import scipy.sparse as sp
 
 from lmpfiber import Box, Network, ParameterError
 from lmpfiber.reference import (ReferenceShear, energy, energy_and_gradient, energy_change,
@@ -314,13 +316,23 @@ def test_shifted_hessian_inertia_and_solve():
     assert again.order is order and again.factor(-2 * lowest * 1.01) is not None
 
 
+def _model_and_cauchy(h: np.ndarray, g: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+    """Model change g.p + p.H.p/2 of p, and that of the Cauchy step of the same length."""
+    t = np.linalg.norm(p) / np.linalg.norm(g)
+    if g @ h @ g > 0:
+        t = min(t, (g @ g) / (g @ h @ g))
+    return g @ p + 0.5 * p @ h @ p, -t * (g @ g) + 0.5 * t ** 2 * (g @ h @ g)
+
+
 @pytest.mark.parametrize("hint", [None, "below", "fit", "above"])
 def test_trust_region_step_from_a_hint(hint):
-    """The step for a trust radius: |step| in [0.7, 1.1] delta, the quadratic model lowered,
-    and the step the exact solve -(H + s I)^-1 g for its shift s (translation dropped) with
-    H + s I positive definite, or a first-order correction of one (to ~|ds|^2). A hint that
-    fits (the shift of the last step) costs at most one factorization; one below the positive
-    definite range or far above is factored first, then corrected."""
+    """The step for a trust radius: |step| in [0.7, 1.1] delta, H + s I positive definite for
+    the shift s returned, the model lowered by at least half the Cauchy decrease, and the step
+    the exact trust-region step for its length (-(H + s' I)^-1 g with |p| = |step|): exactly
+    when it was factored, to first order (1.8 % here; a wrong or missing correction is 5 % or
+    more off) when it was corrected from a factorization. A hint that fits (the shift of the
+    last step) costs at most one factorization; one below the positive definite range or far
+    above is factored first."""
     from lmpfiber.reference import engine
     n = 8  # a compressed chain, bent a little (a saddle, as above)
     pos = np.stack([np.arange(n, dtype=float), np.zeros(n)], 1)
@@ -344,17 +356,43 @@ def test_trust_region_step_from_a_hint(hint):
     shifted._factor = lambda s: calls.append(s) or factor(s)
     step, shift = engine._trust_region_step(shifted, g, delta, 2, start)
     size = np.linalg.norm(step)
-    assert 0.7 * delta <= size <= 1.1 * delta and g @ step + 0.5 * step @ dense @ step < 0
-    assert eigenvalues.min() + shift > 0
-    exact = -np.linalg.solve(dense + shift * np.eye(len(g)), g).reshape(-1, 2)
-    exact = (exact - exact.mean(axis=0)).ravel()
-    assert np.linalg.norm(step - exact) <= 0.3 * size
+    assert 0.7 * delta <= size <= 1.1 * delta and eigenvalues.min() + shift > 0
+    model, cauchy = _model_and_cauchy(dense, g, step)
+    assert model <= 0.5 * cauchy < 0
+
+    def solve(s):
+        p = -np.linalg.solve(dense + s * np.eye(len(g)), g).reshape(-1, 2)
+        return (p - p.mean(axis=0)).ravel()
+    exact = solve(so.brentq(lambda s: np.linalg.norm(solve(s)) - size,
+                            -eigenvalues.min() + 1e-9, 1e6, xtol=1e-14))
+    error = np.linalg.norm(step - exact) / size
+    assert error <= 1e-7 if np.allclose(step, solve(shift), rtol=1e-8, atol=1e-12) \
+        else error <= 0.03
+    if hint is None:  # from the smallest positive definite shift, corrected upwards to first
+        assert shift not in calls  # order: no factorization at the shift returned
     if hint == "fit":  # factored at most once, at the hint (not if the last factorization)
-        assert calls in ([], [fit_shift]) and shift == fit_shift
+        assert calls in ([], [fit_shift])
     if hint in ("below", "above"):
         assert calls[0] == start
-    if shift in calls:  # factored at its shift: the exact solve
-        np.testing.assert_allclose(step, exact, rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("hint", [None, 1.2, 5.0, 100.0])
+def test_trust_region_step_hard_case(hint):
+    """Lowest eigenvalue -1 with g almost orthogonal to its eigenvector (the hard case of the
+    trust-region subproblem): from any hint the shift returned is positive definite (> 1), the
+    step inside the radius and lowering the model by at least half the Cauchy decrease."""
+    from lmpfiber.reference import engine
+    rng = np.random.default_rng(0)
+    n = 5  # dim 1: the uniform vector is the translation, a zero mode of H
+    q, _ = np.linalg.qr(np.column_stack([np.ones(n), rng.standard_normal((n, n - 1))]))
+    h = q[:, 1:] @ np.diag([-1.0, 0.5, 1.0, 2.0]) @ q[:, 1:].T
+    g = q[:, 1:] @ np.array([1e-6, 0.3, 0.2, 0.1])
+    delta = 0.3
+    step, shift = engine._trust_region_step(engine._ShiftedHessian(sp.csr_matrix(h), 1e-9),
+                                            g, delta, 1, hint)
+    assert shift > 1.0 and np.linalg.norm(step) <= 1.1 * delta
+    model, cauchy = _model_and_cauchy(h, g, step)
+    assert model <= 0.5 * cauchy < 0
 
 
 @pytest.mark.parametrize("dim", [2, 3])

@@ -40,6 +40,8 @@ _NC_HALVINGS = 20
 #: definite shift (0.5 made the W = 70 valley descent of near_critical.md 28 % slower per
 #: iteration; 0.7 and 0.9 progress as the exact fit does).
 _STEP_SHORT = 0.7
+#: Largest first-order correction of a trust-region step in the shift, relative to the step.
+_EXTRAPOLATE = 1.0
 
 
 @dataclass(frozen=True)
@@ -246,8 +248,8 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
             rho = de / predicted
             accept = rho > 0.1
         if rho < 0.25:
-            delta = 0.25 * size
-        elif rho > 0.75 and size > 0.9 * delta:
+            delta = 0.25 * min(size, delta)
+        elif rho > 0.75 and size > 0.9 * delta:  # (>= 0.7 delta: 46 % more factorizations)
             delta = min(2.0 * delta, _RADIUS_MAX * radius)
         if accept:
             x, g, h = x + step, g_new, None
@@ -325,8 +327,9 @@ class _ShiftedHessian:
         return self._pd
 
     def smallest(self, shift: float) -> bool:
-        """Is ``shift`` the smallest positive definite shift (:meth:`positive_definite`)?"""
-        return self._pd is not None and shift <= self._pd[0]
+        """Is ``shift`` the smallest positive definite shift (:meth:`positive_definite`), or
+        the floor?"""
+        return shift <= self.shift_floor or (self._pd is not None and shift <= self._pd[0])
 
 
 def _ordering_shift(h: sp.spmatrix) -> float:
@@ -341,9 +344,11 @@ def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
     within [0.7, 1.1] delta (shorter only at the smallest positive definite shift). The search
     starts at ``hint`` (the previous step's shift) when H + hint I is positive definite, else
     at the smallest positive definite shift; Newton's method on 1/|p(s)| = 1/delta corrects s.
-    A correction's step is first taken to first order, p(s) - (s' - s) (H + s I)^-1 p(s), from
-    the factorization at hand; only when that misses the window or does not lower the
-    quadratic model is H + s' I factored."""
+    A correction s -> s' is first taken to first order, p(s) - (s' - s) (H + s I)^-1 p(s), from
+    the factorization at hand, when that term is not longer than p(s) (``_EXTRAPOLATE``); only
+    when the result misses the window or lowers the quadratic model by less than half the
+    Cauchy step's decrease is H + s' I factored. The shift returned is positive definite (for
+    a correction downwards, the factored one)."""
     shift, solve = h.start(hint)
     step = _drop_translation(-solve(g), dim)
     for _ in range(_SHIFT_ITERATIONS):
@@ -353,11 +358,17 @@ def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
         # Newton step on 1/|p(s)| = 1/delta: from the left it stays positive definite
         q = solve(step)
         new = shift + size ** 2 / float(step @ q) * (size - delta) / delta
-        if new >= h.shift_floor:  # first order in the shift, dp/ds = -q: no factorization
+        # first order in the shift (dp/ds = -q), no factorization, when the correction is
+        # not larger than the step (the guess solves the shifted system up to
+        # (new - shift)^2 q) and the guess lowers the model by at least half the Cauchy
+        # step's decrease at its length
+        if new >= h.shift_floor and abs(new - shift) * np.linalg.norm(q) <= _EXTRAPOLATE * size:
             guess = _drop_translation(step + (shift - new) * q, dim)
-            if (_STEP_SHORT * delta <= np.linalg.norm(guess) <= 1.1 * delta
-                    and g @ guess + 0.5 * guess @ (h.matrix @ guess) < 0.0):
-                return guess, new
+            length = float(np.linalg.norm(guess))
+            if (_STEP_SHORT * delta <= length <= 1.1 * delta
+                    and _model(h.matrix, g, guess) <= 0.5 * _cauchy(h.matrix, g, length)):
+                # a shift below the factored one may not be positive definite: not a hint
+                return guess, max(new, shift)
         more = h.factor(new) if new >= h.shift_floor else None
         if more is None:
             if size > delta:  # round-off; fall back to a gradient-like step of length delta
@@ -366,6 +377,21 @@ def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
         shift, solve = new, more
         step = _drop_translation(-solve(g), dim)
     return step, shift
+
+
+def _model(h: sp.spmatrix, g: np.ndarray, p: np.ndarray) -> float:
+    """Quadratic model change g.p + p.H.p / 2 of a step p."""
+    return float(g @ p + 0.5 * p @ (h @ p))
+
+
+def _cauchy(h: sp.spmatrix, g: np.ndarray, length: float) -> float:
+    """Model change of the Cauchy step: the model's minimum along -g within ``length``."""
+    norm = float(np.linalg.norm(g))
+    curvature = float(g @ (h @ g))
+    t = length / norm
+    if curvature > 0.0:
+        t = min(t, norm ** 2 / curvature)
+    return -t * norm ** 2 + 0.5 * t ** 2 * curvature
 
 
 def _drop_translation(step: np.ndarray, dim: int) -> np.ndarray:
