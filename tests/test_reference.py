@@ -326,8 +326,9 @@ def _model_and_cauchy(h: np.ndarray, g: np.ndarray, p: np.ndarray) -> tuple[floa
 
 @pytest.mark.parametrize("hint", [None, "below", "fit", "above"])
 def test_trust_region_step_from_a_hint(hint):
-    """The step for a trust radius: |step| in [0.7, 1.1] delta, H + s I positive definite for
-    the shift s returned, the model lowered by at least half the Cauchy decrease, and the step
+    """The step for a trust radius: |step| in [0.7, 1.1] delta, the shift handed on starting
+    the next step at a positive definite one, the model lowered by at least half the Cauchy
+    decrease, and the step
     the exact trust-region step for its length (-(H + s' I)^-1 g with |p| = |step|): exactly
     when it was factored, to first order (1.8 % here; a wrong or missing correction is 5 % or
     more off) when it was corrected from a factorization. A hint that fits (the shift of the
@@ -356,7 +357,8 @@ def test_trust_region_step_from_a_hint(hint):
     shifted._factor = lambda s: calls.append(s) or factor(s)
     step, shift = engine._trust_region_step(shifted, g, delta, 2, start)
     size = np.linalg.norm(step)
-    assert 0.7 * delta <= size <= 1.1 * delta and eigenvalues.min() + shift > 0
+    assert 0.7 * delta <= size <= 1.1 * delta
+    assert eigenvalues.min() + engine._ShiftedHessian(h, 1e-9, shifted.order).start(shift)[0] > 0
     model, cauchy = _model_and_cauchy(dense, g, step)
     assert model <= 0.5 * cauchy < 0
 
@@ -379,8 +381,10 @@ def test_trust_region_step_from_a_hint(hint):
 @pytest.mark.parametrize("hint", [None, 1.2, 5.0, 100.0])
 def test_trust_region_step_hard_case(hint):
     """Lowest eigenvalue -1 with g almost orthogonal to its eigenvector (the hard case of the
-    trust-region subproblem): from any hint the shift returned is positive definite (> 1), the
-    step inside the radius and lowering the model by at least half the Cauchy decrease."""
+    trust-region subproblem): from any hint the step is inside the radius and lowers the model
+    by at least half the Cauchy decrease; the shift handed on (from a correction downwards it
+    may be below the positive definite range) starts the next step at a positive definite
+    shift."""
     from lmpfiber.reference import engine
     rng = np.random.default_rng(0)
     n = 5  # dim 1: the uniform vector is the translation, a zero mode of H
@@ -388,11 +392,13 @@ def test_trust_region_step_hard_case(hint):
     h = q[:, 1:] @ np.diag([-1.0, 0.5, 1.0, 2.0]) @ q[:, 1:].T
     g = q[:, 1:] @ np.array([1e-6, 0.3, 0.2, 0.1])
     delta = 0.3
-    step, shift = engine._trust_region_step(engine._ShiftedHessian(sp.csr_matrix(h), 1e-9),
-                                            g, delta, 1, hint)
-    assert shift > 1.0 and np.linalg.norm(step) <= 1.1 * delta
+    shifted = engine._ShiftedHessian(sp.csr_matrix(h), 1e-9)
+    step, shift = engine._trust_region_step(shifted, g, delta, 1, hint)
+    assert np.linalg.norm(step) <= 1.1 * delta
     model, cauchy = _model_and_cauchy(h, g, step)
     assert model <= 0.5 * cauchy < 0
+    again, _ = engine._ShiftedHessian(sp.csr_matrix(h), 1e-9).start(shift)
+    assert again > 1.0
 
 
 @pytest.mark.parametrize("dim", [2, 3])

@@ -304,11 +304,14 @@ class _ShiftedHessian:
         return lambda b: lu.solve(b[order])[inverse]
 
     def start(self, hint: float | None) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
-        """(shift, solver) with H + shift I positive definite: ``hint`` if it is so and above
-        the smallest such shift found so far, else :meth:`positive_definite`."""
+        """(shift, solver) with H + shift I positive definite: ``hint`` (or 2, 4, 8 times it)
+        if it is so and above the smallest such shift found so far, else
+        :meth:`positive_definite`."""
         if hint is not None and (self._pd is None or hint > self._pd[0]):
-            if (solve := self.factor(hint)) is not None:
-                return hint, solve
+            for _ in range(3):  # a hint below the positive definite range: 2x, 4x, 8x
+                if (solve := self.factor(hint)) is not None:
+                    return hint, solve
+                hint *= 2.0
         return self.positive_definite()
 
     def positive_definite(self) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
@@ -342,13 +345,14 @@ def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
                        hint: float | None = None) -> tuple[np.ndarray, float]:
     """(step, shift): step p(s) = -(H + s I)^-1 g with H + s I positive definite and |step|
     within [0.7, 1.1] delta (shorter only at the smallest positive definite shift). The search
-    starts at ``hint`` (the previous step's shift) when H + hint I is positive definite, else
-    at the smallest positive definite shift; Newton's method on 1/|p(s)| = 1/delta corrects s.
+    starts at ``hint`` (the previous step's shift, raised if need be:
+    :meth:`_ShiftedHessian.start`), else at the smallest positive definite shift; Newton's method on 1/|p(s)| = 1/delta corrects s.
     A correction s -> s' is first taken to first order, p(s) - (s' - s) (H + s I)^-1 p(s), from
     the factorization at hand, when that term is not longer than p(s) (``_EXTRAPOLATE``); only
     when the result misses the window or lowers the quadratic model by less than half the
-    Cauchy step's decrease is H + s' I factored. The shift returned is positive definite (for
-    a correction downwards, the factored one)."""
+    Cauchy step's decrease is H + s' I factored. The shift returned is the one aimed at: after
+    a correction downwards it may lie below the positive definite range, and
+    :meth:`_ShiftedHessian.start` then raises it."""
     shift, solve = h.start(hint)
     step = _drop_translation(-solve(g), dim)
     for _ in range(_SHIFT_ITERATIONS):
@@ -367,8 +371,7 @@ def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
             length = float(np.linalg.norm(guess))
             if (_STEP_SHORT * delta <= length <= 1.1 * delta
                     and _model(h.matrix, g, guess) <= 0.5 * _cauchy(h.matrix, g, length)):
-                # a shift below the factored one may not be positive definite: not a hint
-                return guess, max(new, shift)
+                return guess, new
         more = h.factor(new) if new >= h.shift_floor else None
         if more is None:
             if size > delta:  # round-off; fall back to a gradient-like step of length delta
