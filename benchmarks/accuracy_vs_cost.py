@@ -238,7 +238,7 @@ def main() -> None:
             "max over the bracketing steps with sigma_xy > 1e-8 (sigma_xz in 3D; for settle the "
             "rigid bracketing step is a settled trial, its sigma within the settle bound). "
             "Reference ftol raised above the network's force round-off floor (Mikado). "
-            "newton, settle and interpolated rows: session-7 code (fd8d793: the Newton "
+            "newton, settle and interpolated rows: session-7 code (dda3d8a: the Newton "
             "ladder of caps 20, 60, 180, 200 with a FIRE budget of 20k at the last rung, the "
             "shift search warm-started); delete cache entries to redo them. "
             "Wall times on a shared "
