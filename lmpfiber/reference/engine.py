@@ -209,7 +209,8 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
 
     x is flat (N*dim,); ``fun(x) -> (E, g)``, ``hess(x)`` the sparse Hessian and
     ``change(x, step) -> (dE, round-off)`` the energy change of a step. The step solves
-    (H + s I) p = -g by sparse LU, with the shift s >= shift_floor chosen so that H + s I is
+    (H + s I) p = -g by sparse LU (to first order in s after a correction of the shift,
+    :func:`_trust_region_step`), with the shift s >= shift_floor chosen so that H + s I is
     positive definite and |p| is about
     the trust radius (More-Sorensen, Nocedal & Wright Alg. 4.3); the floor regularizes the
     floppy (zero) modes, and uniform translations are projected out of p. The search for s
