@@ -59,9 +59,9 @@ Works with any :class:`lmpfiber.shear.ShearEngine` (LAMMPS or the scipy referenc
   and it can take more trials than bisection). It stops at the target width: the bracket is as
   narrow as ``bisections`` halvings make it (``benchmarks/results/near_critical.md``). Its
   trials restart from other floppy states than bisection's, and near gamma_c the relaxed state
-  depends on that history: W = 100 seed 1, positive shear, its gamma_c is 2.4e-6 (relative)
-  above the bisection's, with the same K_c and sigma(gamma - gamma_c); at W = 50 they agree to
-  2e-9.
+  depends on that history: W = 100 seed 1, positive shear, its gamma_c is 2.1e-6 (relative)
+  above the bisection's (2.4e-6 with the session-6 Newton polish), with the same K_c and
+  sigma(gamma - gamma_c); at W = 50 they agree to 2e-9.
 * **Sweep.** From the last floppy configuration, shear step-wise to gamma_c + s Dgamma for
   log-spaced Dgamma (``excess_min`` .. ``excess_max``, ``per_decade`` points per decade),
   s = +1 or -1 the direction; each direction has its own gamma_c. A sweep state that stops

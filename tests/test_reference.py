@@ -328,9 +328,8 @@ def _model_and_cauchy(h: np.ndarray, g: np.ndarray, p: np.ndarray) -> tuple[floa
 def test_trust_region_step_from_a_hint(hint):
     """The step for a trust radius: |step| in [0.7, 1.1] delta, the shift handed on starting
     the next step at a positive definite one, the model lowered by at least half the Cauchy
-    decrease, and the step
-    the exact trust-region step for its length (-(H + s' I)^-1 g with |p| = |step|): exactly
-    when it was factored, to first order (1.8 % here; a wrong or missing correction is 5 % or
+    decrease, and the step the exact trust-region step for its length (-(H + s' I)^-1 g with
+    |p| = |step|): exactly when it was factored, to first order (1.8 % here; a wrong or missing correction is 5 % or
     more off) when it was corrected from a factorization. A hint that fits (the shift of the
     last step) costs at most one factorization; one below the positive definite range or far
     above is factored first."""

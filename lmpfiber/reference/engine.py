@@ -216,7 +216,7 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     floppy (zero) modes, and uniform translations are projected out of p. The search for s
     starts from the previous step's shift (the Hessian changes little between iterations),
     and a first-order correction of the step in s saves most refactorizations (W = 70 near
-    gamma_c: 1.2 LU factorizations per iteration instead of 3.6). The radius starts
+    gamma_c: 1.25 LU factorizations per iteration instead of 3.6). The radius starts
     at ``radius`` and follows the ratio of actual to predicted energy change. Within energy
     round-off a step is accepted when it lowers |g|; if it does not and H has an eigenvalue
     below -shift_floor (a saddle), the lowest eigenvector is followed downhill instead.
@@ -237,7 +237,7 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
             order = h.order
         step, shift = _trust_region_step(h, g, delta, dim, shift)
         size = float(np.linalg.norm(step))
-        predicted = float(g @ step + 0.5 * step @ (h.matrix @ step))
+        predicted = _model(h.matrix, g, step)
         g_new = fun(x + step)[1]
         de, tol = change(x, step)
         evaluations += 1
@@ -347,7 +347,8 @@ def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
     """(step, shift): step p(s) = -(H + s I)^-1 g with H + s I positive definite and |step|
     within [0.7, 1.1] delta (shorter only at the smallest positive definite shift). The search
     starts at ``hint`` (the previous step's shift, raised if need be:
-    :meth:`_ShiftedHessian.start`), else at the smallest positive definite shift; Newton's method on 1/|p(s)| = 1/delta corrects s.
+    :meth:`_ShiftedHessian.start`), else at the smallest positive definite shift; Newton's
+    method on 1/|p(s)| = 1/delta corrects s.
     A correction s -> s' is first taken to first order, p(s) - (s' - s) (H + s I)^-1 p(s), from
     the factorization at hand, when that term is not longer than p(s) (``_EXTRAPOLATE``); only
     when the result misses the window or lowers the quadratic model by less than half the
@@ -367,13 +368,15 @@ def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int
         # not larger than the step (the guess solves the shifted system up to
         # (new - shift)^2 q) and the guess lowers the model by at least half the Cauchy
         # step's decrease at its length
-        if new >= h.shift_floor and abs(new - shift) * np.linalg.norm(q) <= _EXTRAPOLATE * size:
-            guess = _drop_translation(step + (shift - new) * q, dim)
-            length = float(np.linalg.norm(guess))
-            if (_STEP_SHORT * delta <= length <= 1.1 * delta
-                    and _model(h.matrix, g, guess) <= 0.5 * _cauchy(h.matrix, g, length)):
-                return guess, new
-        more = h.factor(new) if new >= h.shift_floor else None
+        more = None
+        if new >= h.shift_floor:
+            if abs(new - shift) * np.linalg.norm(q) <= _EXTRAPOLATE * size:
+                guess = _drop_translation(step + (shift - new) * q, dim)
+                length = float(np.linalg.norm(guess))
+                if (_STEP_SHORT * delta <= length <= 1.1 * delta
+                        and _model(h.matrix, g, guess) <= 0.5 * _cauchy(h.matrix, g, length)):
+                    return guess, new
+            more = h.factor(new)
         if more is None:
             if size > delta:  # round-off; fall back to a gradient-like step of length delta
                 return -delta * _drop_translation(g, dim) / np.linalg.norm(g), shift
