@@ -33,6 +33,10 @@ class ConvergenceError(LmpfiberError, RuntimeError):
     """A minimization did not reach its force tolerance."""
 
 
+class MixedCodeWarning(UserWarning):
+    """A journal is resumed by other lmpfiber code than the code that wrote (part of) it."""
+
+
 def check_range(name: str, value: float, lo: float | None = None, hi: float | None = None,
                 *, lo_open: bool = False, hi_open: bool = False) -> float:
     """Return ``value`` if lo <(=) value <(=) hi, else raise :class:`ParameterError`."""

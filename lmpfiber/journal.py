@@ -11,6 +11,11 @@ fingerprint, engine description, lmpfiber and LAMMPS versions); a journal with a
 is refused. A torn last entry (a kill while writing) is dropped on opening; the header is
 written atomically. A step that failed (``ConvergenceError``) is journaled too and fails
 again on replay, so the run goes on as it did.
+
+Each entry carries the :func:`~lmpfiber.provenance.code_digest` of the code that relaxed it:
+the header holds the run's settings, not its code, so a journal may be resumed by edited
+code; that is allowed, with a :class:`~lmpfiber.errors.MixedCodeWarning`, and the entries say
+which state which code made.
 """
 
 from __future__ import annotations
@@ -18,14 +23,19 @@ from __future__ import annotations
 import hashlib
 import os
 import pickle
+import warnings
 from collections import deque
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import MixedCodeWarning, ParameterError
 from .network import Network
+from .provenance import code_digest
+
+
+UNRECORDED = "unrecorded"  # the code of an entry written before entries named it
 
 
 def fingerprint(network: Network) -> str:
@@ -55,6 +65,11 @@ class Journal:
             self.replay.extend(entries)
             with open(self.path, "r+b") as f:  # drop a torn last entry
                 f.truncate(good)
+            others = sorted({e.get("code", UNRECORDED) for e in entries} - {code_digest()})
+            if others:
+                warnings.warn(f"{self.path}: resumed by lmpfiber code {code_digest()}, but "
+                              f"states in it were relaxed by code {', '.join(others)} (each "
+                              "entry's 'code' says which)", MixedCodeWarning, stacklevel=3)
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             partial = self.path.with_name(self.path.name + ".tmp")
@@ -82,8 +97,9 @@ class Journal:
         return header, entries, good
 
     def append(self, entry: dict[str, Any]) -> None:
-        """Add one relaxed state (durable when this returns)."""
+        """Add one relaxed state, stamped with this code's digest as ``code`` (durable when
+        this returns)."""
         with open(self.path, "ab") as f:
-            pickle.dump(entry, f, protocol=pickle.HIGHEST_PROTOCOL)
+            pickle.dump({**entry, "code": code_digest()}, f, protocol=pickle.HIGHEST_PROTOCOL)
             f.flush()
             os.fsync(f.fileno())

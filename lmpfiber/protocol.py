@@ -107,10 +107,11 @@ import pandas as pd
 from .bending import reduced_kappa
 from .conventions import force_floor, shear_component
 from .errors import ConvergenceError, ParameterError, check_integer, check_range
-from .journal import Journal, fingerprint
+from .journal import UNRECORDED, Journal, fingerprint
 from .observables import (PSI_REL_TOL, bond_tensions, differential_nonaffinity,
                           force_histogram, force_moments, nonaffine_displacements,
                           participation)
+from .provenance import code_digest
 from .shear import ShearEngine, StepResult, differential_modulus
 
 #: Settled rigidity compares two rungs only if the force norm fell by this factor between them.
@@ -351,7 +352,8 @@ class _Runner:
                "runs": runs, "settled": settled,
                "psi": participation(f, self.p.psi_tol) if rigid else 0.0,
                "M1": moments[1], "M2": moments[2], "M3": moments[3],
-               "step_dgamma": dgamma, "dGamma": dGamma, "seconds": time.perf_counter() - t0}
+               "step_dgamma": dgamma, "dGamma": dGamma, "seconds": time.perf_counter() - t0,
+               "code": code_digest()}
         if self.journal is not None:
             self.journal.append({"step": step, "rigid": rigid, "row": row, "forces": f,
                                  "state": self.engine.save_state()})
@@ -376,6 +378,7 @@ class _Runner:
             raise ConvergenceError(row["error"])
         self.engine.restore_state(entry["state"])
         self.forces = entry["forces"]
+        row = {**row, "code": entry.get("code", UNRECORDED)}
         self.rows.append(row)
         if self.on_step is not None:
             self.on_step(row)
@@ -666,7 +669,9 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
     (minimizer runs: 1 + retries used, plus the rungs of a settled-rigidity ladder), settled
     (rigid by settled stress, not converged to the full tolerance), rigid, psi, M1, M2, M3,
     step_dgamma (strain of the step that made the state), dGamma (its differential
-    nonaffinity, NaN for the initial state) and seconds (wall time of its relaxation).
+    nonaffinity, NaN for the initial state), seconds (wall time of its relaxation) and code
+    (:func:`lmpfiber.provenance.code_digest` of the code that relaxed it; a journal resumed
+    by edited code mixes codes).
     """
     directions = tuple(_check_direction(d) for d in directions)
     runner = _Runner(engine, protocol, on_step,

@@ -28,6 +28,7 @@ from .errors import DataFileError, ParameterError
 from .io.atomic import atomic_path, write_text_atomic
 from .network import Network
 from .protocol import PHASES, BendingRun, CriticalStrain, Protocol, SampleRun
+from .provenance import code_digest
 
 #: Version of the record layout, stored in every record as ``format``.
 RECORD_FORMAT = 1
@@ -123,7 +124,8 @@ def _network_entry(network: Network, model: dict[str, Any]) -> dict[str, Any]:
 
 
 def _versions() -> dict[str, str]:
-    return {"lmpfiber": __version__, "python": platform.python_version(),
+    return {"lmpfiber": __version__, "lmpfiber_code": code_digest(),
+            "python": platform.python_version(),
             "numpy": np.__version__, "pandas": pd.__version__}
 
 

@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
+import warnings
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from lmpfiber.conventions import force_floor
-from lmpfiber.errors import ConvergenceError, ParameterError
+from lmpfiber.errors import ConvergenceError, MixedCodeWarning, ParameterError
 from lmpfiber.generators import triangular
 from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.network import Box, Network
@@ -464,6 +465,57 @@ def test_journal_resumes_a_killed_run_with_the_uninterrupted_result(small, tmp_p
     assert len(seen) == len(full.table)  # replayed rows reach on_step too
     assert len(eng.steps) == len(full.table) - 60  # only the states after the journal relaxed
     assert resumed.seconds == pytest.approx(resumed.table["seconds"].sum())
+
+
+def test_journal_names_the_code_of_each_state(small, tmp_path, monkeypatch):
+    """A journal resumed by edited code warns and its table says which code relaxed which
+    state; resumed by the same code it does not warn."""
+    import lmpfiber.journal
+    import lmpfiber.protocol
+    from lmpfiber.provenance import code_digest
+    p = Protocol(bisections=6, excess_min=1e-3)
+    path = tmp_path / "run.journal"
+    for module in (lmpfiber.journal, lmpfiber.protocol):
+        monkeypatch.setattr(module, "code_digest", lambda: "0123456789ab")
+    with pytest.raises(_Killed):
+        run_sample(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(9))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the same code: no warning
+        with pytest.raises(_Killed):
+            run_sample(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(12))
+    monkeypatch.undo()
+    with pytest.warns(MixedCodeWarning, match=r"resumed by lmpfiber code [0-9a-f]{12}, but "
+                                              r"states in it were relaxed by code 0123456789ab"):
+        resumed = run_sample(Analytic(small, 0.05, 0.1), p, journal=path)
+    codes = resumed.table["code"]
+    assert (codes.iloc[:12] == "0123456789ab").all()
+    assert (codes.iloc[12:] == code_digest()).all() and len(codes) > 12
+    with pytest.warns(MixedCodeWarning):  # a replay of the mixed journal warns again
+        again = run_sample(Analytic(small, 0.05, 0.1), p, journal=path)
+    _same_tables(resumed.table, again.table)
+
+
+def test_code_digest_follows_the_source(tmp_path):
+    """The digest changes with any package source or deck, and only with them."""
+    import shutil
+
+    from lmpfiber.provenance import code_digest, code_folders, source_digest
+    copies = []
+    for i, (folder, pattern) in enumerate(code_folders()):
+        copies.append((tmp_path / str(i), pattern))
+        shutil.copytree(folder, copies[-1][0], ignore=shutil.ignore_patterns("__pycache__"))
+    first = source_digest(copies)
+    assert first == code_digest()  # the copies are the installed code
+    (copies[0][0] / "__pycache__").mkdir(exist_ok=True)
+    (copies[0][0] / "__pycache__" / "x.pyc").write_bytes(b"compiled")
+    assert source_digest(copies) == first
+    with open(copies[0][0] / "shear.py", "a") as f:
+        f.write("# an edit\n")
+    edited = source_digest(copies)
+    assert edited != first
+    with open(copies[1][0] / "step.lmp", "a") as f:
+        f.write("# an edit\n")
+    assert source_digest(copies) not in (first, edited)
 
 
 def test_journal_replays_a_failed_sweep_step(small, tmp_path):
