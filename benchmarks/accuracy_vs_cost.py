@@ -18,8 +18,10 @@ the reference trust-region Newton, ladder of :class:`lmpfiber.lammps.Minimizer`)
 ``Protocol(search="interpolated")``).
 ``--models`` adds a small instance of every other model at the paper's z (seed 1): the
 strategies of ``--model-strategies`` against that network's own tightest FIRE run. Reference:
-the tightest plain-FIRE run of each size (W = 20: ftol 1e-13; 1e-14 is below the round-off
-floor of the force 2-norm; W = 50: ftol 1e-12, to fit the time). Timings are wall time on a
+the tightest finished plain-FIRE run of each size (W = 20: ftol 1e-13; 1e-14 is below the
+round-off floor of the force 2-norm); where plain FIRE finished none (W = 50: at ftol 1e-12 a
+near-critical trial exceeds its iteration cap, the bisection ends early and the sweep gives
+no K_c), the tightest finished ``newton`` run, and the FIRE run is listed as unfinished. Timings are wall time on a
 shared machine: noisy, compare evaluations too. Protocol reduced only in the sweep: K_c needs
 its first two points, so critical_strain stops there.
 
@@ -95,6 +97,9 @@ def run(net, name: str, protocol: Protocol) -> dict:
     seconds = time.perf_counter() - t0
     bracket = [(row["gamma"], row[comp]) for row in rows if row["phase"] == "bracketing"]
     return {"name": name, "gamma_c": r.gamma_c, "K_c": r.K_c, "seconds": seconds,
+            "width": r.width, "bisections": r.bisections,
+            "bisection_stop": r.bisection_stop and r.bisection_stop.split(";")[0],
+            "sweep_stop": r.sweep_stop and r.sweep_stop.split(";")[0],
             "evaluations": int(sum(row["evaluations"] for row in rows)),
             "iterations": int(sum(row["iterations"] for row in rows)),
             "newton": [getattr(settings, k)
@@ -118,10 +123,19 @@ def errors(res: dict, ref: dict) -> dict:
             "sigma": max(rel) if rel else float("nan")}
 
 
+def finished(res: dict) -> bool:
+    """Did the run give gamma_c and K_c (no ConvergenceError, a finite K_c)?"""
+    return "failed" not in res and np.isfinite(res["K_c"])
+
+
 def reference_of(runs: dict) -> str | None:
-    """The tightest finished plain-FIRE run of one network: its reference."""
-    fire = [n for n in runs if n.split(":")[0] == "fire" and "failed" not in runs[n]]
-    return min(fire, key=lambda n: float(n.split(":")[1])) if fire else None
+    """The reference of one network: its tightest finished plain-FIRE run; if plain FIRE
+    finished none, its tightest finished ``newton`` run."""
+    for family in ("fire", "newton"):
+        done = [n for n in runs if n.split(":")[0] == family and finished(runs[n])]
+        if done:
+            return min(done, key=lambda n: float(n.split(":")[1]))
+    return None
 
 
 def table(cache: dict) -> str:
@@ -139,6 +153,8 @@ def table(cache: dict) -> str:
                 continue
             e = errors(res, ref)
             tag = " (reference)" if name == reference else ""
+            if not finished(res):
+                tag = " (unfinished: K_c not obtained)"
             lines.append(f"| {_label(W)} | {name}{tag} | {e['gamma_c']:.1e} | {e['K_c']:.1e} | "
                          f"{e['sigma']:.1e} | {res['seconds']:.1f} | {res['evaluations']} | "
                          f"{res['iterations']} |")
@@ -174,8 +190,7 @@ def plot(cache: dict, path: Path) -> None:
         ref = runs[reference]
         for family in FAMILIES:
             pts = sorted((res["seconds"], errors(res, ref)) for n, res in runs.items()
-                         if n.split(":")[0] == family and n != reference
-                         and "failed" not in res)
+                         if n.split(":")[0] == family and n != reference and finished(res))
             if not pts:
                 continue
             t = [p[0] for p in pts]
@@ -190,7 +205,8 @@ def plot(cache: dict, path: Path) -> None:
                + [Line2D([], [], color="k", ls="", marker=markers[k], label=_label(k))
                   for k in keys])
     fig.legend(handles=handles, loc="outside lower center", ncol=6, fontsize=8)
-    fig.suptitle("critical_strain; reference: tightest FIRE run of each network; "
+    fig.suptitle("critical_strain; reference: tightest finished FIRE run of each network "
+                 "(else newton); "
                  "error 0 drawn at 1e-16; "
                  "points along a curve: ftol ladder")
     fig.savefig(path, dpi=150)
@@ -234,7 +250,9 @@ def main() -> None:
                 write_text_atomic(cache_path, json.dumps(cache, indent=1))
     text = (f"Triangular z = 3.3, seed {args.seed} (other models: seed 1), `critical_strain` with "
             f"Protocol(bisections={args.bisections}) (K_c from the first two sweep points); "
-            "reference: the tightest FIRE run of each network (marked). Errors are relative; sigma: "
+            "reference: the tightest finished FIRE run of each network (marked; where plain FIRE "
+            "finished none, W = 50, the tightest newton run; a run without K_c is marked "
+            "unfinished). Errors are relative; sigma: "
             "max over the bracketing steps with sigma_xy > 1e-8 (sigma_xz in 3D; for settle the "
             "rigid bracketing step is a settled trial, its sigma within the settle bound). "
             "Reference ftol raised above the network's force round-off floor (Mikado). "
