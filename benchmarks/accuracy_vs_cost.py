@@ -258,7 +258,8 @@ def main() -> None:
             "Reference ftol raised above the network's force round-off floor (Mikado). "
             "newton, settle and interpolated rows: session-7 code (dda3d8a: the Newton "
             "ladder of caps 20, 60, 180, 200 with a FIRE budget of 20k at the last rung, the "
-            "shift search warm-started); delete cache entries to redo them. "
+            "shift search warm-started; the W = 50 rows: 70d02cf, the same relaxation code); "
+            "delete cache entries to redo them. "
             "Wall times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
     (RESULTS / "accuracy_vs_cost.md").write_text(text)
