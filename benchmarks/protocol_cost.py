@@ -6,8 +6,9 @@
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
-split and the wall column are wall time (the sum of the relaxations' recorded times); CPU is
-the process time of the whole sample (LAMMPS runs in-process, one MPI rank), the better
+wall column is the sum of the relaxations' recorded wall times; CPU and its split are their
+recorded process times (LAMMPS runs in-process, one MPI rank; a resumed run counts the
+replayed states' CPU as recorded, NaN from journals older than that record), the better
 measure on a shared machine; peak RSS is the process's so far (sizes
 run in the order given). ``--log`` prints one line per relaxed state to stderr (CPU seconds
 so far, phase, gamma, sigma_xy, rigid/settled, iterations, force 2-norm), to see where a
@@ -114,7 +115,8 @@ def main(argv: list[str] | None = None) -> None:
                              _logger(time.process_time()) if args.log else None,
                              args.direction or 1)
         return
-    print("| W | nodes | bonds | wall (s) | CPU (s) | bracketing (s) | bisection (s) | sweep (s) | "
+    print("| W | nodes | bonds | wall (s) | CPU (s) | CPU bracketing (s) | CPU bisection (s) | "
+          "CPU sweep (s) | "
           "minimizations | iterations | gamma_c (+/-) | K_c (+/-) | peak RSS so far (MB) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|", flush=True)
     for W in args.W:
@@ -128,8 +130,8 @@ def main(argv: list[str] | None = None) -> None:
                                 + ".journal"))
             run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None,
                              directions=directions, journal=journal)
-        total, cpu = run.seconds, time.process_time() - c0
-        split = [sum(c.seconds[p] for c in run.critical.values()) for p in PHASES]
+        total, cpu = run.seconds, run.cpu_seconds
+        split = [sum(c.cpu_seconds[p] for c in run.critical.values()) for p in PHASES]
         t = run.table
         c = run.critical
         gamma_c = " / ".join(f"{c[d].gamma_c:.6f}" if d in c else "-" for d in (1, -1))

@@ -216,8 +216,10 @@ class CriticalStrain:
     floppy_sigma_max  largest |sigma_s| of the states classified floppy (minimizer residue,
                     or a state just above gamma_c whose stress is still below the threshold)
     seconds         wall time per phase (bracketing, bisection, sweep): the sum of its
-                    states' ``seconds`` and of a failed sweep step's (those replayed from a
+                    states' ``seconds`` and of its failed steps' (those replayed from a
                     journal included)
+    cpu_seconds     the same for the process (CPU) time; NaN when a replayed journal
+                    predates it
     sweep_stop      None if the sweep reached excess_max; else the message of the
                     ConvergenceError that ended it (its rows so far are kept; K_c is NaN with fewer than two converged
                     points)
@@ -238,7 +240,9 @@ class CriticalStrain:
     iterations: int
     bisections: int
     floppy_sigma_max: float
-    seconds: dict[str, float] = field(default_factory=dict)
+    # timings do not enter equality: a rerun or resumed run gives an equal result
+    seconds: dict[str, float] = field(default_factory=dict, compare=False)
+    cpu_seconds: dict[str, float] = field(default_factory=dict, compare=False)
     sweep_stop: str | None = None
     bisection_stop: str | None = None
 
@@ -308,7 +312,7 @@ class _Runner:
         resolved (:meth:`_resolved`) and the protocol's ``keep_resolved`` is on."""
         if self.journal is not None and self.journal.replay:
             return self._replayed(gamma, phase, direction)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         resolved = resolved and self.p.keep_resolved
         start, start_gamma = self.engine.positions(), self.engine.gamma
         step, settled, runs = None, False, 0
@@ -326,7 +330,8 @@ class _Runner:
                 runs += 1
         if not step.converged and not (resolved and self._resolved(step, direction)):
             failure = {"phase": phase, "direction": direction, "gamma": step.gamma,
-                       "seconds": time.perf_counter() - t0, "error": (
+                       "seconds": time.perf_counter() - t0,
+                       "cpu_seconds": time.process_time() - c0, "error": (
                 f"minimization at gamma = {step.gamma:.17g} ({phase}) not converged after "
                 f"{runs} runs: stop '{step.stop}', fnorm {step.fnorm:.3g}, fmax {step.fmax:.3g}, "
                 f"{step.iterations} iterations; raise the engine's iteration cap, or, if fnorm "
@@ -353,7 +358,7 @@ class _Runner:
                "psi": participation(f, self.p.psi_tol) if rigid else 0.0,
                "M1": moments[1], "M2": moments[2], "M3": moments[3],
                "step_dgamma": dgamma, "dGamma": dGamma, "seconds": time.perf_counter() - t0,
-               "code": code_digest()}
+               "cpu_seconds": time.process_time() - c0, "code": code_digest()}
         if self.journal is not None:
             self.journal.append({"step": step, "rigid": rigid, "row": row, "forces": f,
                                  "state": self.engine.save_state()})
@@ -368,6 +373,7 @@ class _Runner:
         row recorded, no relaxation; or its failure raised again."""
         entry = self.journal.replay.popleft()
         row = entry.get("failure") or entry["row"]
+        row = {**row, "cpu_seconds": row.get("cpu_seconds", float("nan"))}  # older journals
         if (row["phase"], row["direction"]) != (phase, direction) or (
                 gamma is not None and not np.isclose(row["gamma"], gamma, rtol=1e-12, atol=0)):
             raise ParameterError("journal", f"{self.journal.path}: after {len(self.rows)} "
@@ -378,7 +384,7 @@ class _Runner:
             raise ConvergenceError(row["error"])
         self.engine.restore_state(entry["state"])
         self.forces = entry["forces"]
-        row = {**row, "code": entry.get("code", UNRECORDED)}
+        row["code"] = entry.get("code", UNRECORDED)
         self.rows.append(row)
         if self.on_step is not None:
             self.on_step(row)
@@ -495,14 +501,16 @@ class _Runner:
         done = self.rows[first_row:] + [f for f in self.failures if f["direction"] == direction]
         seconds = {phase: sum(r["seconds"] for r in done if r["phase"] == phase)
                    for phase in PHASES}
+        cpu_seconds = {phase: sum(r["cpu_seconds"] for r in done if r["phase"] == phase)
+                       for phase in PHASES}
         gam, sig = self._modulus(self.rows[sweep_start:])
         self._mark_excess(self.rows[first_row:], direction, gamma_c)
         result = CriticalStrain(
             direction=direction, gamma_c=gamma_c, gamma_lo=lo, gamma_hi=hi, width=abs(hi - lo),
             K_c=critical_modulus(gam, sig), minimizations=sum(r["runs"] for r in spent),
             iterations=sum(r["iterations"] for r in spent), bisections=bisected,
-            floppy_sigma_max=floppy_max, seconds=seconds, sweep_stop=sweep_stop,
-            bisection_stop=bisection_stop)
+            floppy_sigma_max=floppy_max, seconds=seconds, cpu_seconds=cpu_seconds,
+            sweep_stop=sweep_stop, bisection_stop=bisection_stop)
         return result, at_critical
 
     def sides(self, direction: int, gamma_c: float, excess: np.ndarray) -> None:
@@ -642,14 +650,17 @@ class SampleRun:
     critical    the :class:`CriticalStrain` of each direction, keyed +1 and -1
     histograms  per direction, (edges, density) of f/<|f|> at the first sweep point (gamma_c+);
                 no entry for a direction whose sweep stopped before it
-    seconds     wall time of the relaxations (the table's ``seconds`` and failed sweep steps',
+    seconds     wall time of the relaxations (the table's ``seconds`` and failed steps',
                 those replayed from a journal included)
+    cpu_seconds the same for the process (CPU) time, ``cpu_seconds`` (NaN when a replayed
+                journal predates it)
     """
 
     table: pd.DataFrame
     critical: dict[int, CriticalStrain]
     histograms: dict[int, tuple[np.ndarray, np.ndarray]]
     seconds: float
+    cpu_seconds: float = float("nan")
 
 
 def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
@@ -669,7 +680,8 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
     (minimizer runs: 1 + retries used, plus the rungs of a settled-rigidity ladder), settled
     (rigid by settled stress, not converged to the full tolerance), rigid, psi, M1, M2, M3,
     step_dgamma (strain of the step that made the state), dGamma (its differential
-    nonaffinity, NaN for the initial state), seconds (wall time of its relaxation) and code
+    nonaffinity, NaN for the initial state), seconds (wall time of its relaxation),
+    cpu_seconds (its process time, LAMMPS included: the measure on a shared machine) and code
     (:func:`lmpfiber.provenance.code_digest` of the code that relaxed it; a journal resumed
     by edited code mixes codes).
     """
@@ -681,7 +693,8 @@ def run_sample(engine: ShearEngine, protocol: Protocol = Protocol(), *,
     critical = {d: c for d, (c, _) in results.items()}
     histograms = {d: force_histogram(forces) for d, (_, forces) in results.items()
                   if forces is not None}
-    return SampleRun(runner.table(), critical, histograms, _seconds(runner.rows, runner.failures))
+    return SampleRun(runner.table(), critical, histograms, _seconds(runner.rows, runner.failures),
+                     _seconds(runner.rows, runner.failures, "cpu_seconds"))
 
 
 @dataclass(frozen=True)
@@ -749,6 +762,7 @@ def run_bending_sample(central: ShearEngine, bending: ShearEngine,
                       {**seconds, "total": seconds["central"] + seconds["bending"]})
 
 
-def _seconds(rows: list[dict], failures: list[dict]) -> float:
-    """Wall time of a runner's relaxations, its failed ones included."""
-    return float(sum(r["seconds"] for r in rows) + sum(f["seconds"] for f in failures))
+def _seconds(rows: list[dict], failures: list[dict], key: str = "seconds") -> float:
+    """Wall time (``key`` "cpu_seconds": process time) of a runner's relaxations, its failed
+    ones included."""
+    return float(sum(r[key] for r in rows) + sum(f[key] for f in failures))

@@ -137,9 +137,11 @@ def sample_metadata(run: SampleRun, *, network: Network, model: dict[str, Any],
                     protocol: Protocol, engine: dict[str, Any]) -> dict[str, Any]:
     """Metadata of one sample: network (``model``: name and generator arguments incl. seed),
     protocol and engine settings (``engine``: name, minimizer, versions), per-direction gamma_c,
-    bracket, K_c, cost and force histogram at gamma_c+, versions and wall time (s)."""
+    bracket, K_c, cost and force histogram at gamma_c+, versions, wall and CPU time (s)."""
     hist = {f"{d:+d}": {"edges": e, "density": p} for d, (e, p) in run.histograms.items()}
     seconds = {phase: sum(c.seconds[phase] for c in run.critical.values()) for phase in PHASES}
+    cpu = {phase: sum(c.cpu_seconds.get(phase, np.nan) for c in run.critical.values())
+           for phase in PHASES}
     return {
         "network": _network_entry(network, model),
         "protocol": asdict(protocol),
@@ -149,6 +151,7 @@ def sample_metadata(run: SampleRun, *, network: Network, model: dict[str, Any],
         "force_histogram_at_gamma_c": hist,
         "versions": _versions(),
         "wall_time": {"total": run.seconds, **seconds},
+        "cpu_time": {"total": run.cpu_seconds, **cpu},
     }
 
 

@@ -442,7 +442,7 @@ def _kill_after(n: int):
 
 
 def _same_tables(a, b) -> None:
-    cols = [c for c in a.columns if c != "seconds"]
+    cols = [c for c in a.columns if c not in ("seconds", "cpu_seconds")]
     assert list(a.columns) == list(b.columns)
     pd.testing.assert_frame_equal(a[cols], b[cols], check_exact=True)
 
@@ -465,6 +465,11 @@ def test_journal_resumes_a_killed_run_with_the_uninterrupted_result(small, tmp_p
     assert len(seen) == len(full.table)  # replayed rows reach on_step too
     assert len(eng.steps) == len(full.table) - 60  # only the states after the journal relaxed
     assert resumed.seconds == pytest.approx(resumed.table["seconds"].sum())
+    # CPU time as recorded when each state was relaxed, the replayed ones included
+    assert (resumed.table["cpu_seconds"] >= 0).all()
+    assert resumed.cpu_seconds == pytest.approx(resumed.table["cpu_seconds"].sum())
+    assert sum(sum(c.cpu_seconds.values()) for c in resumed.critical.values()) == \
+        pytest.approx(resumed.table["cpu_seconds"].iloc[1:].sum())  # all but gamma = 0
 
 
 def test_journal_names_the_code_of_each_state(small, tmp_path, monkeypatch):
