@@ -218,9 +218,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--strategies", nargs="+", default=DEFAULT)
     ap.add_argument("--reference", default="fire:1e-13",
-                    help="reference run, done first (the tightest FIRE run of a network is its "
-                         "reference in the table; raised above the network's force round-off "
-                         "floor)")
+                    help="reference run, done first (the tightest finished FIRE run of a "
+                         "network is its reference in the table, else its tightest newton run; "
+                         "raised above the network's force round-off floor)")
     ap.add_argument("--models", nargs="*", default=[], choices=sorted(MODELS))
     ap.add_argument("--model-strategies", nargs="+", default=MODEL_STRATEGIES)
     ap.add_argument("--bisections", type=int, default=20)

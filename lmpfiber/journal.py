@@ -68,8 +68,8 @@ class Journal:
             others = sorted({e.get("code", UNRECORDED) for e in entries} - {code_digest()})
             if others:
                 warnings.warn(f"{self.path}: resumed by lmpfiber code {code_digest()}, but "
-                              f"states in it were relaxed by code {', '.join(others)} (the "
-                              "table's code column says which)", MixedCodeWarning, stacklevel=3)
+                              f"states in it were relaxed by code {', '.join(others)} (a "
+                              "table's code column says which)", MixedCodeWarning, stacklevel=4)
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             partial = self.path.with_name(self.path.name + ".tmp")

@@ -709,6 +709,7 @@ class BendingRun:
     kappa_reduced  kappa~ = kappa / (mu l0^2)
     seconds        wall time of the relaxations: ``central`` (finding gamma_c), ``bending``
                    (the sweeps), ``total`` (those replayed from a journal included)
+    cpu_seconds    the same for the process (CPU) time (NaN from journals that predate it)
     """
 
     table: pd.DataFrame
@@ -717,6 +718,7 @@ class BendingRun:
     l0: float
     kappa_reduced: float
     seconds: dict[str, float]
+    cpu_seconds: dict[str, float] = field(default_factory=dict)
 
 
 def run_bending_sample(central: ShearEngine, bending: ShearEngine,
@@ -755,11 +757,13 @@ def run_bending_sample(central: ShearEngine, bending: ShearEngine,
     excess = protocol.excess_strains()
     _each_direction(runner, directions, lambda d: runner.sides(d, critical[d].gamma_c, excess))
     table = runner.table()
-    seconds = {"central": _seconds(first.rows, first.failures),
-               "bending": _seconds(runner.rows, runner.failures)}
+    seconds, cpu = ({"central": _seconds(first.rows, first.failures, key),
+                     "bending": _seconds(runner.rows, runner.failures, key)}
+                    for key in ("seconds", "cpu_seconds"))
     return BendingRun(table, critical, kappa, runner.length,
                       reduced_kappa(kappa, mu, runner.length),
-                      {**seconds, "total": seconds["central"] + seconds["bending"]})
+                      {**seconds, "total": seconds["central"] + seconds["bending"]},
+                      {**cpu, "total": cpu["central"] + cpu["bending"]})
 
 
 def _seconds(rows: list[dict], failures: list[dict], key: str = "seconds") -> float:

@@ -1,12 +1,13 @@
 """Which code produced a result: a digest of lmpfiber's own source and LAMMPS input decks.
 
 The package version names a release, not an edit: two checkouts of one version can relax a
-state differently. The digest names the code itself, installed or not a git checkout.
+state differently. The digest names the code itself, the same for a git checkout, an
+editable install and a wheel of it. It is taken once, when lmpfiber is imported, so files
+edited while a run goes on do not change the digest its results carry.
 """
 
 from __future__ import annotations
 
-import functools
 import hashlib
 from importlib import resources
 from pathlib import Path
@@ -15,23 +16,33 @@ from typing import Iterable
 
 def source_digest(folders: Iterable[tuple[Path, str]]) -> str:
     """First 12 hex digits of the SHA-256 of the files matching each (folder, glob pattern),
-    searched recursively: each file's path relative to its folder and its bytes, sorted."""
+    searched recursively: each file's path relative to its folder and its bytes, sorted.
+    Hidden files (editor locks and backups) are skipped, and so are files inside another of
+    the folders (a wheel puts the decks inside the package)."""
+    folders = tuple((Path(root), pattern) for root, pattern in folders)
     h = hashlib.sha256()
     for root, pattern in folders:
-        for path in sorted(Path(root).rglob(pattern)):
+        for path in sorted(root.rglob(pattern)):
+            if (not path.is_file() or path.name.startswith(".")
+                    or any(root in other.parents and other in path.parents
+                           for other, _ in folders)):  # inside a folder nested in root
+                continue
             h.update(path.relative_to(root).as_posix().encode() + b"\0")
             h.update(path.read_bytes() + b"\0")
     return h.hexdigest()[:12]
 
 
-@functools.cache
-def code_digest() -> str:
-    """:func:`source_digest` of the lmpfiber Python sources and the LAMMPS decks
-    (``templates/*.lmp``) this interpreter runs."""
-    return source_digest(code_folders())
-
-
 def code_folders() -> tuple[tuple[Path, str], ...]:
-    """The (folder, pattern) pairs :func:`code_digest` covers."""
+    """The (folder, pattern) pairs :func:`code_digest` covers: the package's Python sources
+    and the decks (``templates/*.lmp``)."""
     return ((Path(__file__).parent, "*.py"),
             (Path(str(resources.files("lmpfiber.templates"))), "*.lmp"))
+
+
+_DIGEST = source_digest(code_folders())
+
+
+def code_digest() -> str:
+    """:func:`source_digest` of :func:`code_folders`, as they were when lmpfiber was
+    imported."""
+    return _DIGEST

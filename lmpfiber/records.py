@@ -161,7 +161,7 @@ def bending_metadata(run: BendingRun, *, network: Network, model: dict[str, Any]
     protocol and engine as :func:`sample_metadata`; ``bending``: kappa (energy x length),
     kappa_reduced = kappa / (mu l0^2) and l0 (mean rest length); ``critical``: the
     central-force gamma_c, bracket and K_c per direction the sweeps are centred on; versions
-    and wall time (s: central, bending, total)."""
+    and wall and CPU time (s: central, bending, total)."""
     return {
         "network": _network_entry(network, model),
         "protocol": asdict(protocol),
@@ -170,4 +170,5 @@ def bending_metadata(run: BendingRun, *, network: Network, model: dict[str, Any]
         "critical": _critical_entry(run.critical),
         "versions": _versions(),
         "wall_time": run.seconds,
+        "cpu_time": run.cpu_seconds,
     }

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lmpfiber.cli import main
+from lmpfiber.provenance import code_digest
 from lmpfiber.records import read_record, write_record
 from lmpfiber.shear import differential_modulus
 
@@ -77,6 +78,10 @@ def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys):
     assert meta["engine"]["lammps_version"] > 20200000 and meta["versions"]["lmpfiber"]
     assert set(meta["critical"]) == {"+1", "-1"}
     assert meta["wall_time"]["total"] >= meta["wall_time"]["bisection"] > 0
+    assert meta["cpu_time"]["total"] >= meta["cpu_time"]["bisection"] > 0
+    assert meta["cpu_time"]["total"] == pytest.approx(rec.table["cpu_seconds"].sum())
+    assert meta["versions"]["lmpfiber_code"] == code_digest()
+    assert (rec.table["code"] == code_digest()).all()
     sweep = rec.table[rec.table["phase"] == "sweep"]
     assert sorted(sweep["direction"].unique()) == [-1, 1] and len(sweep) == 2 * 4
     assert sweep["rigid"].all()

@@ -501,26 +501,65 @@ def test_journal_names_the_code_of_each_state(small, tmp_path, monkeypatch):
 
 
 def test_code_digest_follows_the_source(tmp_path):
-    """The digest changes with any package source or deck, and only with them."""
+    """The digest is the same for the editable layout (decks beside the package) and a
+    wheel's (decks inside it), ignores hidden files (an editor's dangling lock link), and
+    changes with any source or deck edit."""
     import shutil
 
     from lmpfiber.provenance import code_digest, code_folders, source_digest
-    copies = []
-    for i, (folder, pattern) in enumerate(code_folders()):
-        copies.append((tmp_path / str(i), pattern))
-        shutil.copytree(folder, copies[-1][0], ignore=shutil.ignore_patterns("__pycache__"))
-    first = source_digest(copies)
-    assert first == code_digest()  # the copies are the installed code
-    (copies[0][0] / "__pycache__").mkdir(exist_ok=True)
-    (copies[0][0] / "__pycache__" / "x.pyc").write_bytes(b"compiled")
-    assert source_digest(copies) == first
-    with open(copies[0][0] / "shear.py", "a") as f:
+    (package, _), (decks, _) = code_folders()
+    skip = shutil.ignore_patterns("__pycache__", "templates")
+    shutil.copytree(package, tmp_path / "a" / "lmpfiber", ignore=skip)
+    shutil.copytree(decks, tmp_path / "a" / "templates")
+    editable = [(tmp_path / "a" / "lmpfiber", "*.py"), (tmp_path / "a" / "templates", "*.lmp")]
+    shutil.copytree(package, tmp_path / "b" / "lmpfiber", ignore=skip)
+    shutil.copytree(decks, tmp_path / "b" / "lmpfiber" / "templates")
+    wheel = [(tmp_path / "b" / "lmpfiber", "*.py"),
+             (tmp_path / "b" / "lmpfiber" / "templates", "*.lmp")]
+    first = source_digest(editable)
+    assert first == code_digest() == source_digest(wheel)
+    (tmp_path / "a" / "lmpfiber" / ".#shear.py").symlink_to("nobody@host.1234")
+    assert source_digest(editable) == first
+    with open(tmp_path / "a" / "lmpfiber" / "shear.py", "a") as f:
         f.write("# an edit\n")
-    edited = source_digest(copies)
+    edited = source_digest(editable)
     assert edited != first
-    with open(copies[1][0] / "step.lmp", "a") as f:
+    with open(tmp_path / "a" / "templates" / "step.lmp", "a") as f:
         f.write("# an edit\n")
-    assert source_digest(copies) not in (first, edited)
+    assert source_digest(editable) not in (first, edited)
+
+
+def test_journal_from_before_code_and_cpu_records_resumes(small, tmp_path):
+    """Entries written before they named their code and CPU time replay as code
+    'unrecorded' with NaN CPU time (and a MixedCodeWarning); the result is unchanged."""
+    p = Protocol(bisections=6, excess_min=1e-3)
+    path = tmp_path / "run.journal"
+    with pytest.raises(_Killed):
+        run_sample(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(9))
+    with open(path, "rb") as f:
+        header, entries = pickle.load(f), []
+        while True:
+            try:
+                entries.append(pickle.load(f))
+            except EOFError:
+                break
+    with open(path, "wb") as f:
+        pickle.dump(header, f)
+        for e in entries:
+            e.pop("code")
+            for row in (e.get("row"), e.get("failure")):
+                if row is not None:
+                    row.pop("code", None)
+                    row.pop("cpu_seconds")
+            pickle.dump(e, f)
+    with pytest.warns(MixedCodeWarning, match="relaxed by code unrecorded"):
+        resumed = run_sample(Analytic(small, 0.05, 0.1), p, journal=path)
+    assert (resumed.table["code"].iloc[:9] == "unrecorded").all()
+    assert resumed.table["cpu_seconds"].iloc[:9].isna().all()
+    assert resumed.table["cpu_seconds"].iloc[9:].notna().all()
+    assert np.isnan(resumed.cpu_seconds)
+    _same_tables(run_sample(Analytic(small, 0.05, 0.1), p).table.drop(columns="code"),
+                 resumed.table.drop(columns="code"))
 
 
 def test_journal_replays_a_failed_sweep_step(small, tmp_path):
@@ -646,6 +685,8 @@ def test_bending_journal_resumes_both_engines_exactly(diluted8, tmp_path):
     assert resumed.seconds["total"] == pytest.approx(
         resumed.seconds["central"] + resumed.seconds["bending"])
     assert resumed.seconds["bending"] == pytest.approx(resumed.table["seconds"].sum())
+    assert resumed.cpu_seconds["bending"] == pytest.approx(resumed.table["cpu_seconds"].sum())
+    assert resumed.cpu_seconds["total"] > resumed.cpu_seconds["bending"] > 0
 
 
 class _Bar:
