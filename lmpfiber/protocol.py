@@ -499,10 +499,8 @@ class _Runner:
                 if enough is not None and converged >= enough:
                     break
         done = self.rows[first_row:] + [f for f in self.failures if f["direction"] == direction]
-        seconds = {phase: sum(r["seconds"] for r in done if r["phase"] == phase)
-                   for phase in PHASES}
-        cpu_seconds = {phase: sum(r["cpu_seconds"] for r in done if r["phase"] == phase)
-                       for phase in PHASES}
+        seconds, cpu_seconds = ({phase: sum(r[key] for r in done if r["phase"] == phase)
+                                 for phase in PHASES} for key in ("seconds", "cpu_seconds"))
         gam, sig = self._modulus(self.rows[sweep_start:])
         self._mark_excess(self.rows[first_row:], direction, gamma_c)
         result = CriticalStrain(

@@ -139,9 +139,8 @@ def sample_metadata(run: SampleRun, *, network: Network, model: dict[str, Any],
     protocol and engine settings (``engine``: name, minimizer, versions), per-direction gamma_c,
     bracket, K_c, cost and force histogram at gamma_c+, versions, wall and CPU time (s)."""
     hist = {f"{d:+d}": {"edges": e, "density": p} for d, (e, p) in run.histograms.items()}
-    seconds = {phase: sum(c.seconds[phase] for c in run.critical.values()) for phase in PHASES}
-    cpu = {phase: sum(c.cpu_seconds.get(phase, np.nan) for c in run.critical.values())
-           for phase in PHASES}
+    seconds, cpu = ({phase: sum(getattr(c, key)[phase] for c in run.critical.values())
+                     for phase in PHASES} for key in ("seconds", "cpu_seconds"))
     return {
         "network": _network_entry(network, model),
         "protocol": asdict(protocol),
