@@ -290,8 +290,9 @@ def test_newton_polish_leaves_a_saddle():
 
 
 def test_shifted_hessian_inertia_and_solve():
-    """H + s I factored in the reused fill-reducing order: None exactly when it is not positive
-    definite; the solve matches a dense one; the smallest positive definite shift is floor 8^k."""
+    """H + s I factored by L D L^T: None exactly when it is not positive definite; the solve
+    matches a dense one; the smallest positive definite shift is floor 8^k; a Hessian of the
+    same network reuses the analysis of the pattern."""
     from lmpfiber.reference.engine import _ShiftedHessian
     n = 8  # a straight chain compressed by 10 %: a saddle (as above)
     pos = np.stack([np.arange(n, dtype=float), np.zeros(n)], 1)
@@ -302,8 +303,6 @@ def test_shifted_hessian_inertia_and_solve():
     lowest = np.linalg.eigvalsh(dense).min()
     assert lowest < -0.05
     shifted = _ShiftedHessian(h, 1e-6)
-    order = shifted.order
-    assert sorted(order) == list(range(h.shape[0]))
     assert shifted.factor(-lowest * 0.99) is None
     solve = shifted.factor(-lowest * 1.01)
     b = np.random.default_rng(1).standard_normal(h.shape[0])
@@ -312,8 +311,60 @@ def test_shifted_hessian_inertia_and_solve():
     shift, _ = shifted.positive_definite()
     k = np.log(shift / 1e-6) / np.log(8.0)
     assert k == pytest.approx(round(k)) and shift > -lowest >= shift / 8
-    again = _ShiftedHessian(2 * h, 1e-6, order)  # reused order, same pattern
-    assert again.order is order and again.factor(-2 * lowest * 1.01) is not None
+    again = _ShiftedHessian(2 * h, 1e-6)  # same pattern
+    assert again._ldl is shifted._ldl and again.factor(-2 * lowest * 1.01) is not None
+
+
+def test_shifted_hessian_keeps_its_factorizations_valid():
+    """Factorizations share two solver slots per pattern: the positive definite one survives
+    other shifts, and a solver overwritten by another Hessian of the same pattern is made
+    again, so every solve is that of its own matrix."""
+    from lmpfiber.reference.engine import _ShiftedHessian
+    net = random_network(2, seed=5)
+    x = net.positions
+    rng = np.random.default_rng(6)
+    hs = [hessian(x + 0.05 * rng.standard_normal(x.shape), *args_of(net)) for _ in range(2)]
+    b = rng.standard_normal(hs[0].shape[0])
+
+    def exact(h, s):
+        return np.linalg.solve(h.toarray() + s * np.eye(len(b)), b)
+
+    a, c = (_ShiftedHessian(h, 1e-3) for h in hs)
+    assert a._ldl is c._ldl
+    shift_a, _ = a.positive_definite()
+    for s in (shift_a * 3, shift_a * 7):  # other shifts of a: its pd factorization stays
+        a.factor(s)
+        np.testing.assert_allclose(a.positive_definite()[1](b), exact(hs[0], shift_a), rtol=1e-8)
+    shift_c, solve_c = c.positive_definite()  # c factors in between: a's solvers are remade
+    c.factor(shift_c * 5)
+    np.testing.assert_allclose(a.positive_definite()[1](b), exact(hs[0], shift_a), rtol=1e-8)
+    np.testing.assert_allclose(a.factor(shift_a * 7)(b), exact(hs[0], shift_a * 7), rtol=1e-8)
+    np.testing.assert_allclose(c.positive_definite()[1](b), exact(hs[1], shift_c), rtol=1e-8)
+
+
+def test_hessian_pattern_is_fixed_and_stores_the_diagonal():
+    """Every Hessian of a network has one CSR pattern, with each diagonal entry stored (also
+    the explicit zeros of a bond along x and of a node without bonds), so the factorization's
+    analysis is reused; a matrix missing diagonal entries is factored too."""
+    from lmpfiber.reference.energy import HessianPattern
+    from lmpfiber.reference.engine import _ShiftedHessian
+    pos = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.8], [2.0, 2.0]])  # node 3 has no bonds
+    net = Network(pos, Box((4.0, 4.0)), np.array([[0, 1], [1, 2], [2, 0]]), np.ones(3))
+    pattern = HessianPattern(4, 2, net.bonds)
+    hs = [hessian(p, *args_of(net)) for p in (pos, pos + [[0.0, 0.1], [0, 0], [0, 0], [0, 0]])]
+    for h in hs:
+        assert h.has_sorted_indices and (h.diagonal() == h.toarray().diagonal()).all()
+        assert np.array_equal(h.indptr, hs[0].indptr) and np.array_equal(h.indices, hs[0].indices)
+        rows = np.repeat(np.arange(8), np.diff(h.indptr))
+        assert set(range(8)) <= set(h.indices[h.indices == rows])  # diagonal stored
+    row0 = hs[0].indices[hs[0].indptr[0]:hs[0].indptr[1]]  # x0-y1: bond 0-1 along x only
+    assert 3 in row0 and hs[0][0, 3] == 0.0
+    assert np.array_equal(pattern(np.zeros((3, 2, 2))).indptr, hs[0].indptr)
+    dense = hs[1].toarray()
+    sparse_missing = sp.csr_matrix(dense)  # zeros dropped: node 3's diagonal is missing
+    solve = _ShiftedHessian(sparse_missing, 1e-3).factor(1.0)
+    b = np.arange(8.0)
+    np.testing.assert_allclose(solve(b), np.linalg.solve(dense + np.eye(8), b), rtol=1e-10)
 
 
 def _model_and_cauchy(h: np.ndarray, g: np.ndarray, p: np.ndarray) -> tuple[float, float]:
@@ -350,14 +401,14 @@ def test_trust_region_step_from_a_hint(hint):
     start = {None: None, "below": -0.5 * eigenvalues.min(), "fit": fit_shift,
              "above": 1e3}[hint]
     if hint != "fit":  # a new Hessian: nothing known about it
-        shifted = engine._ShiftedHessian(h, 1e-9, shifted.order)
+        shifted = engine._ShiftedHessian(h, 1e-9)
     calls = []
     factor = shifted._factor
     shifted._factor = lambda s: calls.append(s) or factor(s)
     step, shift = engine._trust_region_step(shifted, g, delta, 2, start)
     size = np.linalg.norm(step)
     assert 0.7 * delta <= size <= 1.1 * delta
-    assert eigenvalues.min() + engine._ShiftedHessian(h, 1e-9, shifted.order).start(shift)[0] > 0
+    assert eigenvalues.min() + engine._ShiftedHessian(h, 1e-9).start(shift)[0] > 0
     model, cauchy = _model_and_cauchy(dense, g, step)
     assert model <= 0.5 * cauchy < 0
 

@@ -93,32 +93,56 @@ def energy_change(positions: np.ndarray, box: Box, bonds: np.ndarray,
     return float(de.sum()), ROUND_OFF_ALLOWANCE * float(np.finfo(float).eps) * float(scale)
 
 
-def hessian(positions: np.ndarray, box: Box, bonds: np.ndarray, rest_lengths: np.ndarray,
-            mu: float = MU) -> sp.csr_matrix:
-    """Exact Hessian d2E/dx dx, sparse (N*dim, N*dim), rows/columns in ``x.ravel()`` order.
-
-    Each bond contributes the block k = (mu/l0) n n^T + (t/l) (I - n n^T), n = r/l, with
-    +k on the (i,i) and (j,j) blocks and -k on (i,j) and (j,i) (energy / length^2).
-    """
-    n_nodes, dim = np.shape(positions)
+def hessian_blocks(positions: np.ndarray, box: Box, bonds: np.ndarray,
+                   rest_lengths: np.ndarray, mu: float = MU) -> np.ndarray:
+    """Each bond's Hessian block k = (mu/l0) n n^T + (t/l) (I - n n^T), n = r/l, shape
+    (Nb, dim, dim) (energy / length^2)."""
     r, length = bond_geometry(positions, box, bonds)
+    dim = r.shape[1]
     n = r / length[:, None]
     nn = n[:, :, None] * n[:, None, :]
     stiffness = mu / np.asarray(rest_lengths, dtype=float)
     t_over_l = bond_tension(length, rest_lengths, mu) / length
-    k = stiffness[:, None, None] * nn + t_over_l[:, None, None] * (np.eye(dim) - nn)
-    comp = np.arange(dim)
-    dof_i = bonds[:, 0, None] * dim + comp                              # (Nb, dim)
-    dof_j = bonds[:, 1, None] * dim + comp
-    rows, cols, vals = [], [], []
-    for a, b, sign in ((dof_i, dof_i, 1.0), (dof_j, dof_j, 1.0),
-                       (dof_i, dof_j, -1.0), (dof_j, dof_i, -1.0)):
-        rows.append(np.broadcast_to(a[:, :, None], k.shape).ravel())
-        cols.append(np.broadcast_to(b[:, None, :], k.shape).ravel())
-        vals.append(sign * k.ravel())
-    size = n_nodes * dim
-    return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(size, size)).tocsr()
+    return stiffness[:, None, None] * nn + t_over_l[:, None, None] * (np.eye(dim) - nn)
+
+
+class HessianPattern:
+    """The sparsity pattern of a bond network's Hessian, built once per network: calling it on
+    the bond blocks k of :func:`hessian_blocks` gives the Hessian, +k on the (i,i) and (j,j)
+    blocks and -k on (i,j) and (j,i), as a CSR matrix (N*dim, N*dim) in ``x.ravel()`` order with
+    sorted indices and every diagonal entry stored (explicit zeros kept), so that all Hessians
+    of the network share one pattern."""
+
+    def __init__(self, n_nodes: int, dim: int, bonds: np.ndarray):
+        size = n_nodes * dim
+        comp = np.arange(dim)
+        dof_i = np.asarray(bonds)[:, 0, None] * dim + comp                # (Nb, dim)
+        dof_j = np.asarray(bonds)[:, 1, None] * dim + comp
+        shape = (len(dof_i), dim, dim)
+        rows = np.concatenate([np.broadcast_to(a[:, :, None], shape).ravel()
+                               for a in (dof_i, dof_j, dof_i, dof_j)] + [np.arange(size)])
+        cols = np.concatenate([np.broadcast_to(b[:, None, :], shape).ravel()
+                               for b in (dof_i, dof_j, dof_j, dof_i)] + [np.arange(size)])
+        keys, index = np.unique(rows.astype(np.int64) * size + cols, return_inverse=True)
+        self._index = index.ravel()
+        self._indices = (keys % size).astype(np.int32)
+        self._indptr = np.searchsorted(keys // size, np.arange(size + 1)).astype(np.int32)
+        self.shape = (size, size)
+
+    def __call__(self, k: np.ndarray) -> sp.csr_matrix:
+        flat = np.ravel(k)
+        values = np.concatenate([flat, flat, -flat, -flat, np.zeros(self.shape[0])])
+        data = np.bincount(self._index, weights=values, minlength=len(self._indices))
+        return sp.csr_matrix((data, self._indices, self._indptr), shape=self.shape)
+
+
+def hessian(positions: np.ndarray, box: Box, bonds: np.ndarray, rest_lengths: np.ndarray,
+            mu: float = MU) -> sp.csr_matrix:
+    """Exact Hessian d2E/dx dx, sparse (N*dim, N*dim), rows/columns in ``x.ravel()`` order:
+    the :func:`hessian_blocks` placed by :class:`HessianPattern` (energy / length^2)."""
+    n_nodes, dim = np.shape(positions)
+    return HessianPattern(n_nodes, dim, bonds)(
+        hessian_blocks(positions, box, bonds, rest_lengths, mu))
 
 
 def stress(positions: np.ndarray, box: Box, bonds: np.ndarray, rest_lengths: np.ndarray,

@@ -9,10 +9,12 @@ with the box, x += dgamma (y - y_origin) in 2D (z in 3D), and the shear tilt is 
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+import qdldl
 import scipy.optimize as so
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -26,7 +28,8 @@ from ..shear import StepResult, check_loosen
 from ..bending import bending_triplets
 from .bending import (bending_energy, bending_gradient, bending_hessian, bending_stress,
                       deflections)
-from .energy import ROUND_OFF_ALLOWANCE, energy_and_gradient, energy_change, hessian, stress
+from .energy import (ROUND_OFF_ALLOWANCE, HessianPattern, energy_and_gradient, energy_change,
+                     hessian_blocks, stress)
 
 #: Trust radius bounds of the Newton polish, in units of its initial radius.
 _RADIUS_MIN, _RADIUS_MAX = 1e-14, 10.0
@@ -161,8 +164,10 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
             g += bending_gradient(x.reshape(shape), *bend)
         return e, g.ravel()
 
+    pattern = HessianPattern(*shape, network.bonds)
+
     def hess(x: np.ndarray) -> sp.spmatrix:
-        h = hessian(x.reshape(shape), *args)
+        h = pattern(hessian_blocks(x.reshape(shape), *args))
         return h + bending_hessian(x.reshape(shape), *bend) if bend else h
 
     def change(x: np.ndarray, step: np.ndarray) -> tuple[float, float]:
@@ -209,20 +214,20 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
 
     x is flat (N*dim,); ``fun(x) -> (E, g)``, ``hess(x)`` the sparse Hessian and
     ``change(x, step) -> (dE, round-off)`` the energy change of a step. The step solves
-    (H + s I) p = -g by sparse LU (to first order in s after a correction of the shift,
-    :func:`_trust_region_step`), with the shift s >= shift_floor chosen so that H + s I is
-    positive definite and |p| is about
+    (H + s I) p = -g by a sparse L D L^T factorization (to first order in s after a correction
+    of the shift, :func:`_trust_region_step`), with the shift s >= shift_floor chosen so that
+    H + s I is positive definite and |p| is about
     the trust radius (More-Sorensen, Nocedal & Wright Alg. 4.3); the floor regularizes the
     floppy (zero) modes, and uniform translations are projected out of p. The search for s
     starts from the previous step's shift (the Hessian changes little between iterations),
     and a first-order correction of the step in s saves most refactorizations (W = 70 near
-    gamma_c: 1.25 LU factorizations per iteration instead of 3.6). The radius starts
+    gamma_c: 1.25 factorizations per iteration instead of 3.6). The radius starts
     at ``radius`` and follows the ratio of actual to predicted energy change. Within energy
     round-off a step is accepted when it lowers |g|; if it does not and H has an eigenvalue
     below -shift_floor (a saddle), the lowest eigenvector is followed downhill instead.
     """
     g = fun(x)[1]
-    delta, iterations, evaluations, h, order, shift = radius, 0, 1, None, None, None
+    delta, iterations, evaluations, h, shift = radius, 0, 1, None, None
     while True:
         if np.linalg.norm(g, ord=order_norm) < gtol:
             return x, iterations, evaluations, ("max force < gtol" if order_norm == np.inf
@@ -233,8 +238,7 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
             return x, iterations, evaluations, "trust region collapsed"
         iterations += 1
         if h is None:
-            h = _ShiftedHessian(hess(x), shift_floor, order)
-            order = h.order
+            h = _ShiftedHessian(hess(x), shift_floor)
         step, shift = _trust_region_step(h, g, delta, dim, shift)
         size = float(np.linalg.norm(step))
         predicted = _model(h.matrix, g, step)
@@ -261,48 +265,114 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
                 x, g, h, delta = x_nc, g_nc, None, radius
 
 
+class _Factorizations:
+    """L D L^T factorizations (qdldl, no pivoting, AMD fill-reducing order) of symmetric
+    matrices with one sparsity pattern, given as their upper triangle in CSC with every
+    diagonal entry stored. The ordering and the symbolic analysis are made once per pattern;
+    each later factorization is numeric only (W = 70 Hessian: 2.7 ms, against 10 ms for the
+    SuperLU LU of the full matrix it replaces, ``benchmarks/results/near_critical.md``).
+
+    Two solver slots, so that a positive definite factorization can be kept while other
+    shifts are tried; every factorization has a token, and a solver is valid only while its
+    slot still holds the factorization of that token (:meth:`valid`). One instance per pattern
+    and thread is reused (:meth:`of`): a polish and the next share their analysis."""
+
+    _cache = threading.local()
+
+    def __init__(self, upper: sp.csc_matrix):
+        self.shape = upper.shape
+        self.indptr, self.indices = upper.indptr.copy(), upper.indices.copy()
+        self._solvers: list = [None, None]
+        self._tokens = [0, 0]
+        self._count = 0
+
+    @classmethod
+    def of(cls, upper: sp.csc_matrix) -> "_Factorizations":
+        """The factorizations of ``upper``'s pattern in this thread (a new instance when the
+        pattern is not the last one seen)."""
+        last = getattr(cls._cache, "last", None)
+        if (last is None or last.shape != upper.shape
+                or not np.array_equal(last.indptr, upper.indptr)
+                or not np.array_equal(last.indices, upper.indices)):
+            last = cls._cache.last = cls(upper)
+        return last
+
+    def factor(self, data: np.ndarray, keep: int | None
+               ) -> tuple[int, Callable[[np.ndarray], np.ndarray]] | None:
+        """(token, solver b -> M^-1 b) of the matrix M with ``data`` on this pattern if M is
+        positive definite (all pivots of L D L^T positive: by Sylvester's law of inertia the
+        pivot signs are the eigenvalue signs), else None. The slot of token ``keep`` is left
+        as it is."""
+        slot = 1 if keep is not None and self._tokens[0] == keep else 0
+        m = sp.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
+        solver = self._solvers[slot]
+        self._count += 1
+        self._tokens[slot] = self._count
+        if solver is None:
+            try:
+                solver = qdldl.Solver(m, upper=True)
+            except RuntimeError:  # a zero pivot: analyse on a safe matrix, then refactor
+                safe = m.copy()
+                safe.data[self.indptr[1:] - 1] += float(abs(m).sum(axis=0).max()) + 1.0
+                solver = qdldl.Solver(safe, upper=True)
+                solver.update(m)
+            self._solvers[slot] = solver
+        else:
+            solver.update(m)
+        pivots = solver.factors()[1]
+        if not (np.isfinite(pivots).all() and (pivots > 0.0).all()):
+            return None
+        return self._count, solver.solve
+
+    def valid(self, token: int) -> bool:
+        """Does a slot still hold the factorization of ``token``?"""
+        return token in self._tokens
+
+
 class _ShiftedHessian:
-    """H + s I for one Hessian H, factored by a no-pivot sparse LU in a fill-reducing order.
+    """H + s I for one Hessian H, factored by :class:`_Factorizations` (the analysis of the
+    pattern is shared by all Hessians of the network). The smallest positive definite shift
+    (>= the floor, the floor times 8^k) is searched once per Hessian and kept."""
 
-    The order comes from the first Hessian of a polish (SuperLU's minimum degree on H + H^T)
-    and is reused for the later ones (same bonds, same sparsity pattern), so each
-    factorization skips the ordering. The smallest positive definite shift (>= the floor,
-    the floor times 8^k) is searched once per Hessian and kept."""
-
-    def __init__(self, h: sp.spmatrix, shift_floor: float, order: np.ndarray | None = None):
+    def __init__(self, h: sp.spmatrix, shift_floor: float):
         self.matrix = h
         self.shift_floor = shift_floor
-        if order is None:
-            a = (h + _ordering_shift(h) * sp.identity(h.shape[0], format="csr")).tocsc()
-            order = np.argsort(spla.splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                         options={"SymmetricMode": True}).perm_c)
-        self.order, self._inverse = order, np.argsort(order)
-        self._permuted = h.tocsr()[order][:, order].tocsc()
-        self._identity = sp.identity(h.shape[0], format="csc")
-        self._pd: tuple[float, Callable[[np.ndarray], np.ndarray]] | None = None
-        self._last: tuple[float, Callable[[np.ndarray], np.ndarray] | None] | None = None
+        n = h.shape[0]
+        lower = h.tocsr()
+        lower.sort_indices()
+        keep = lower.indices <= np.repeat(np.arange(n), np.diff(lower.indptr))
+        # the lower triangle in CSR is the upper one in CSC (H is symmetric)
+        upper = sp.csc_matrix((lower.data[keep], lower.indices[keep],
+                               np.r_[0, np.cumsum(keep)][lower.indptr]), shape=h.shape)
+        last = upper.indptr[1:] - 1
+        if (np.diff(upper.indptr) == 0).any() or not np.array_equal(upper.indices[last],
+                                                                     np.arange(n)):
+            coo = upper.tocoo()  # store the whole diagonal (explicit zeros kept)
+            upper = sp.csc_matrix((np.r_[coo.data, np.zeros(n)],
+                                   (np.r_[coo.row, np.arange(n)], np.r_[coo.col, np.arange(n)])),
+                                  shape=h.shape)
+            upper.sort_indices()
+            last = upper.indptr[1:] - 1
+        self._upper, self._diagonal = upper, last
+        self._ldl = _Factorizations.of(upper)
+        # (shift, solver, token) of the smallest positive definite and the last factorization
+        self._pd: tuple[float, Callable[[np.ndarray], np.ndarray], int] | None = None
+        self._last: tuple[float, Callable[[np.ndarray], np.ndarray] | None, int] | None = None
 
     def factor(self, shift: float) -> Callable[[np.ndarray], np.ndarray] | None:
         """Solver b -> (H + shift I)^-1 b if H + shift I is positive definite, else None
-        (the last one is kept: asking again for its shift costs nothing).
-
-        A symmetric no-pivot LU is L D L^T: by Sylvester's law the pivot signs give the
-        inertia."""
-        if self._last is None or self._last[0] != shift:
-            self._last = shift, self._factor(shift)
+        (the last one is kept: asking again for its shift costs nothing)."""
+        if (self._last is None or self._last[0] != shift
+                or (self._last[1] is not None and not self._ldl.valid(self._last[2]))):
+            done = self._factor(shift)
+            self._last = (shift, None, 0) if done is None else (shift, done[1], done[0])
         return self._last[1]
 
-    def _factor(self, shift: float) -> Callable[[np.ndarray], np.ndarray] | None:
-        try:
-            lu = spla.splu((self._permuted + shift * self._identity).tocsc(),
-                           permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                           options={"SymmetricMode": True})
-        except RuntimeError:  # exactly singular
-            return None
-        if not np.array_equal(lu.perm_r, lu.perm_c) or (lu.U.diagonal() <= 0.0).any():
-            return None
-        order, inverse = self.order, self._inverse
-        return lambda b: lu.solve(b[order])[inverse]
+    def _factor(self, shift: float) -> tuple[int, Callable[[np.ndarray], np.ndarray]] | None:
+        data = self._upper.data.copy()
+        data[self._diagonal] += shift
+        keep = self._pd[2] if self._pd is not None else None
+        return self._ldl.factor(data, keep)
 
     def start(self, hint: float | None) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
         """(shift, solver) with H + shift I positive definite: ``hint`` (or 2, 4, 8 times it)
@@ -318,28 +388,25 @@ class _ShiftedHessian:
     def positive_definite(self) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
         """Smallest shift_floor * 8^k (k >= 0) making H + shift I positive definite, and
         its solver."""
+        if self._pd is not None and not self._ldl.valid(self._pd[2]):
+            self._pd = None if (done := self._factor(self._pd[0])) is None else (
+                self._pd[0], done[1], done[0])
         if self._pd is None:
             shift = self.shift_floor
             for _ in range(64):
                 if (solve := self.factor(shift)) is not None:
-                    self._pd = shift, solve
+                    self._pd = shift, solve, self._last[2]
                     break
                 shift *= 8.0
             else:
                 raise ConvergenceError(f"no shift up to {shift:g} makes the Hessian positive "
                                        "definite")
-        return self._pd
+        return self._pd[:2]
 
     def smallest(self, shift: float) -> bool:
         """Is ``shift`` the smallest positive definite shift (:meth:`positive_definite`), or
         the floor?"""
         return shift <= self.shift_floor or (self._pd is not None and shift <= self._pd[0])
-
-
-def _ordering_shift(h: sp.spmatrix) -> float:
-    """A shift making H + shift I safely factorizable (for the ordering only): max |H_ij|
-    row sum (Gershgorin) plus one."""
-    return float(abs(h).sum(axis=1).max()) + 1.0
 
 
 def _trust_region_step(h: _ShiftedHessian, g: np.ndarray, delta: float, dim: int,
