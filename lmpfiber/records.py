@@ -17,6 +17,7 @@ import os
 import platform
 import re
 from dataclasses import asdict, dataclass
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -126,7 +127,9 @@ def _network_entry(network: Network, model: dict[str, Any]) -> dict[str, Any]:
 def _versions() -> dict[str, str]:
     return {"lmpfiber": __version__, "lmpfiber_code": code_digest(),
             "python": platform.python_version(),
-            "numpy": np.__version__, "pandas": pd.__version__}
+            "numpy": np.__version__, "pandas": pd.__version__,
+            # the Newton polish's linear algebra
+            "scipy": metadata.version("scipy"), "qdldl": metadata.version("qdldl")}
 
 
 def _critical_entry(critical: dict[int, CriticalStrain]) -> dict[str, dict[str, Any]]:

@@ -4,6 +4,7 @@ one-line errors."""
 from __future__ import annotations
 
 import json
+from importlib import metadata
 
 import numpy as np
 import pytest
@@ -81,6 +82,8 @@ def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys):
     assert meta["cpu_time"]["total"] >= meta["cpu_time"]["bisection"] > 0
     assert meta["cpu_time"]["total"] == pytest.approx(rec.table["cpu_seconds"].sum())
     assert meta["versions"]["lmpfiber_code"] == code_digest()
+    assert (meta["versions"]["qdldl"], meta["versions"]["scipy"]) == (
+        metadata.version("qdldl"), metadata.version("scipy"))
     assert (rec.table["code"] == code_digest()).all()
     sweep = rec.table[rec.table["phase"] == "sweep"]
     assert sorted(sweep["direction"].unique()) == [-1, 1] and len(sweep) == 2 * 4

@@ -127,6 +127,8 @@ class HessianPattern:
         self._index = index.ravel()
         self._indices = (keys % size).astype(np.int32)
         self._indptr = np.searchsorted(keys // size, np.arange(size + 1)).astype(np.int32)
+        for a in (self._indices, self._indptr):  # shared by every Hessian made: read-only
+            a.setflags(write=False)
         self.shape = (size, size)
 
     def __call__(self, k: np.ndarray) -> sp.csr_matrix:

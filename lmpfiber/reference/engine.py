@@ -168,7 +168,12 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
 
     def hess(x: np.ndarray) -> sp.spmatrix:
         h = pattern(hessian_blocks(x.reshape(shape), *args))
-        return h + bending_hessian(x.reshape(shape), *bend) if bend else h
+        if not bend:
+            return h
+        # summed as COO: a sparse sum would drop exact zeros and change the pattern with x
+        h, b = h.tocoo(), bending_hessian(x.reshape(shape), *bend).tocoo()
+        return sp.coo_matrix((np.r_[h.data, b.data], (np.r_[h.row, b.row], np.r_[h.col, b.col])),
+                             shape=h.shape).tocsr()
 
     def change(x: np.ndarray, step: np.ndarray) -> tuple[float, float]:
         de, tol = energy_change(x.reshape(shape), *args[:3], step.reshape(shape), mu)
@@ -268,8 +273,8 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
 class _Factorizations:
     """L D L^T factorizations (qdldl, no pivoting, AMD fill-reducing order) of symmetric
     matrices with one sparsity pattern, given as their upper triangle in CSC with every
-    diagonal entry stored. The ordering and the symbolic analysis are made once per pattern;
-    each later factorization is numeric only (W = 70 Hessian: 2.7 ms, against 10 ms for the
+    diagonal entry stored. The ordering and the symbolic analysis are made once per pattern
+    and solver slot; each later factorization is numeric only (W = 70 Hessian: 2.7 ms, against 10 ms for the
     SuperLU LU of the full matrix it replaces, ``benchmarks/results/near_critical.md``).
 
     Two solver slots, so that a positive definite factorization can be kept while other
@@ -313,12 +318,13 @@ class _Factorizations:
                 solver = qdldl.Solver(m, upper=True)
             except RuntimeError:  # a zero pivot: analyse on a safe matrix, then refactor
                 safe = m.copy()
-                safe.data[self.indptr[1:] - 1] += float(abs(m).sum(axis=0).max()) + 1.0
+                gershgorin = abs(m).sum(axis=0) + abs(m).sum(axis=1).T  # row sums of M
+                safe.data[self.indptr[1:] - 1] += float(gershgorin.max()) + 1.0
                 solver = qdldl.Solver(safe, upper=True)
-                solver.update(m)
+                solver.update(m, upper=True)
             self._solvers[slot] = solver
         else:
-            solver.update(m)
+            solver.update(m, upper=True)
         pivots = solver.factors()[1]
         if not (np.isfinite(pivots).all() and (pivots > 0.0).all()):
             return None
@@ -338,8 +344,8 @@ class _ShiftedHessian:
         self.matrix = h
         self.shift_floor = shift_floor
         n = h.shape[0]
-        lower = h.tocsr()
-        lower.sort_indices()
+        lower = h.tocsr(copy=True)
+        lower.sum_duplicates()  # sorted, each entry once (qdldl keeps one of duplicates)
         keep = lower.indices <= np.repeat(np.arange(n), np.diff(lower.indptr))
         # the lower triangle in CSR is the upper one in CSC (H is symmetric)
         upper = sp.csc_matrix((lower.data[keep], lower.indices[keep],
@@ -388,9 +394,10 @@ class _ShiftedHessian:
     def positive_definite(self) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
         """Smallest shift_floor * 8^k (k >= 0) making H + shift I positive definite, and
         its solver."""
-        if self._pd is not None and not self._ldl.valid(self._pd[2]):
-            self._pd = None if (done := self._factor(self._pd[0])) is None else (
-                self._pd[0], done[1], done[0])
+        if self._pd is not None and not self._ldl.valid(self._pd[2]):  # overwritten: again
+            shift, self._pd = self._pd[0], None
+            if (solve := self.factor(shift)) is not None:
+                self._pd = shift, solve, self._last[2]
         if self._pd is None:
             shift = self.shift_floor
             for _ in range(64):
