@@ -67,8 +67,8 @@ def _add_minimizer(p: argparse.ArgumentParser, polish: str | None = None) -> Non
     p.add_argument("--newton-maxiter", type=int, default=d.newton_maxiter,
                    help=f"iteration cap of the later Newton attempts (default {d.newton_maxiter})")
     p.add_argument("--newton-after", type=int, default=d.newton_after,
-                   help="--min iterations before a Newton attempt at the last rung, growing "
-                        f"with the attempt cap (default {d.newton_after})")
+                   help="--min iterations before each Newton attempt, growing with the "
+                        f"attempt cap (default {d.newton_after})")
     p.add_argument("--mu", type=_positive_float("--mu"), default=1.0,
                    help="bond stretching modulus mu (default 1)")
 

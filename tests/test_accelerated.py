@@ -116,6 +116,27 @@ def test_newton_ladder_escalates(network):
     assert sum(budgets) + newton < step.iterations <= sum(budgets) + newton + 30 * 9
 
 
+def test_newton_ladder_budgets_every_rung(network):
+    """FIRE is cut by its budget at the intermediate rungs too; a rung tightens only once FIRE
+    or Newton reached it, so the rungs never skip ahead of the state, ending at ftol."""
+    with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-4,
+                                                  newton_first=1, newton_maxiter=3,
+                                                  newton_after=2)) as sim:
+        sim.relax()
+        step = sim.step_to(0.3)
+    runs = step.stop.split("; ")
+    fire = [(float(r.split()[2].rstrip(":")), r.endswith("max iterations"))
+            for r in runs if r.startswith("fire")]
+    newton = [r for r in runs if r.startswith("newton")]
+    assert step.converged and step.fnorm <= 1e-12
+    assert any(cut for rung, cut in fire if rung > 1e-12)  # a budget at an intermediate rung
+    assert any(a == b > 1e-12 for (a, cut), (b, _) in zip(fire, fire[1:]) if cut)  # rung kept
+    for (rung, cut), (after, _) in zip(fire, fire[1:]):
+        tighter = max(1e-12, 0.1 * rung)
+        assert after == pytest.approx(tighter) if not cut else after in (rung, pytest.approx(tighter))
+    assert len(newton) == len(fire) - 1 or len(newton) == len(fire)
+
+
 def test_newton_result_is_lammps_own_evaluation(network):
     with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-6)) as sim:
         sim.relax()

@@ -178,15 +178,15 @@ class LammpsShear:
                 "fmax": float(self._lmp.get_thermo("fmax"))}
 
     def _newton_minimize(self, ftol: float) -> dict:
-        """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes to a
-        rung (newton_ftol first, then 10x tighter, ending at ``ftol``) and Newton tries to
-        finish from there. Each failed attempt triples the next one's iteration cap
-        (newton_first, ... up to newton_maxiter). At the last rung ``style`` runs at most
-        newton_after x cap / newton_first iterations between attempts (20k .. 200k), so a
-        stalled ``style`` hands back to Newton. A failed attempt is not wasted: near gamma_c
-        it moves the state along the flat valley that ``style`` crawls through. Ends when the
-        force 2-norm is <= ftol, maxiter iterations are spent, or ``style`` stops at the last
-        rung for another reason than its iteration budget."""
+        """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes
+        towards a rung (newton_ftol first, then 10x tighter, ending at ``ftol``) and Newton
+        tries to finish from there. Each failed attempt triples the next one's iteration cap
+        (newton_first, ... up to newton_maxiter), and ``style`` runs at most newton_after x
+        cap / newton_first iterations between attempts, so a stalled ``style`` hands back to
+        Newton; the rung tightens once ``style`` or Newton has reached it. A failed attempt
+        is not wasted: near gamma_c it moves the state along the flat valley that ``style``
+        crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent,
+        or ``style`` stops at the last rung for another reason than its iteration budget."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
@@ -197,8 +197,7 @@ class LammpsShear:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
             cap = min(first * 3 ** failed, m.newton_maxiter)
-            budget = m.newton_after * cap // first
-            self._set(ftol=rung, maxiter=min(left, budget) if last else left)
+            self._set(ftol=rung, maxiter=min(left, m.newton_after * cap // first))
             try:
                 self._run("relax")
             finally:
@@ -208,14 +207,16 @@ class LammpsShear:
             more["iterations"] += info["iterations"]
             more["evaluations"] += info["evaluations"]
             info = more
+            budget_spent = info["stop"].startswith("max iterations")
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
-                    or (last and not info["stop"].startswith("max iterations"))):
+                    or (last and not budget_spent)):
                 break
             info = self._newton(info, stops, ftol, cap)
             if info["fnorm"] <= ftol:
                 break
             failed += 1
-            rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung  # exactly ftol at the end
+            if not budget_spent or info["fnorm"] <= rung:  # the rung is reached: tighten it
+                rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung  # exactly ftol at the end
         info["stop"] = "; ".join(stops)
         return info
 

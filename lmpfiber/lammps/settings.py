@@ -43,12 +43,14 @@ class Minimizer:
                     the quadratic basin (floppy, sweep) converge within it; near gamma_c a
                     Newton iteration costs as much as ~300 FIRE ones (W = 100), so attempts
                     made far from the basin stay short
-    newton_maxiter  iteration cap of the later attempts (200: near gamma_c at W = 50 the last
-                    attempt needs 20-200 iterations; 20 left FIRE stalling for 1e6 iterations)
-    newton_after    at the last rung (ftol itself), ``style`` iterations between Newton
-                    attempts, growing with the attempt cap (newton_after x cap / newton_first:
-                    20k, 60k, 180k, 200k): a stalled ``style`` hands back to Newton instead of
-                    running to maxiter
+    newton_maxiter  iteration cap of the later attempts (2000: near gamma_c at W = 100 a
+                    valley that FIRE crawls through for 1e5 iterations takes Newton 500-2000;
+                    20 left FIRE stalling for 1e6 iterations at W = 50)
+    newton_after    ``style`` iterations between Newton attempts, at every rung, growing with
+                    the attempt cap (newton_after x cap / newton_first: 2k, 6k, 18k, 54k,
+                    162k, 200k): a stalled ``style`` hands back to Newton instead of running to
+                    maxiter (W = 100 near gamma_c: 1.8-2.2x faster trials than a budget at the
+                    last rung only, ``benchmarks/results/near_critical.md``, session 9)
     """
 
     style: str = "fire"
@@ -61,8 +63,8 @@ class Minimizer:
     polish: str | None = "fire"
     newton_ftol: float = 1e-7
     newton_first: int = 20
-    newton_maxiter: int = 200
-    newton_after: int = 20_000
+    newton_maxiter: int = 2000
+    newton_after: int = 2000
 
     def __post_init__(self):
         if self.style not in MIN_STYLES:
