@@ -96,7 +96,8 @@ def test_loosened_relaxation_restores_ftol(network, polish):
 
 def test_newton_ladder_escalates(network):
     """Each failed Newton attempt triples the next one's iteration cap (up to newton_maxiter)
-    and the FIRE budget before it (newton_after x cap / newton_first)."""
+    and the FIRE budget after it (newton_after x cap / newton_first); the first FIRE run has
+    none."""
     def relaxed(**kwargs):
         with LammpsShear(network, minimizer=Minimizer(polish="newton", **kwargs)) as sim:
             sim.relax()
@@ -106,19 +107,23 @@ def test_newton_ladder_escalates(network):
     caps = [int(n) for n in re.findall(r"newton \((\d+) it\)", step.stop)]
     assert step.converged and step.fnorm <= 1e-12
     assert caps[:2] == [1, 3] and max(caps) <= 9 and len(caps) >= 3
-    step = relaxed(newton_ftol=1e-12, newton_first=1, newton_maxiter=9, newton_after=30)
-    fire = [run for run in step.stop.split("; ") if run.startswith("fire")]
-    n = len(fire) - 1  # FIRE runs cut by their budgets 30, 90, 270, 270, ...
-    assert step.converged and n >= 2
-    assert fire[:n] == ["fire to 1e-12: max iterations"] * n
-    budgets = [30 * min(3 ** k, 9) for k in range(n)]
+    step = relaxed(newton_ftol=1e-4, newton_first=1, newton_maxiter=9, newton_after=30)
+    runs = step.stop.split("; ")
+    fire = [run for run in runs if run.startswith("fire")]
+    assert step.converged and runs[0] == "fire to 0.0001: force tolerance"  # unbudgeted
+    cut = [k for k, run in enumerate(fire) if run.endswith("max iterations")]
+    assert len(cut) >= 2 and cut == list(range(1, len(cut) + 1))
+    budgets = [30 * min(3 ** k, 9) for k in range(1, len(cut) + 1)]  # 90, 270, 270, ...
     newton = sum(int(k) for k in re.findall(r"newton \((\d+) it\)", step.stop))
-    assert sum(budgets) + newton < step.iterations <= sum(budgets) + newton + 30 * 9
+    assert step.iterations > sum(budgets) + newton
 
 
 def test_newton_ladder_budgets_every_rung(network):
-    """FIRE is cut by its budget at the intermediate rungs too; a rung tightens only once FIRE
-    or Newton reached it, so the rungs never skip ahead of the state, ending at ftol."""
+    """FIRE first reaches newton_ftol without a budget (Newton started far from a minimum can
+    jump into another basin: W = 50 seed 1, -0.31125, a rigid state with sigma -3.8e-6 where
+    FIRE and the old ladder relax to a floppy one); after the first Newton attempt FIRE is
+    cut by its budget at the intermediate rungs too, and a rung tightens only once FIRE or
+    Newton reached it."""
     with LammpsShear(network, minimizer=Minimizer(polish="newton", newton_ftol=1e-4,
                                                   newton_first=1, newton_maxiter=3,
                                                   newton_after=2)) as sim:
@@ -129,6 +134,7 @@ def test_newton_ladder_budgets_every_rung(network):
             for r in runs if r.startswith("fire")]
     newton = [r for r in runs if r.startswith("newton")]
     assert step.converged and step.fnorm <= 1e-12
+    assert runs[0] == "fire to 0.0001: force tolerance"
     assert any(cut for rung, cut in fire if rung > 1e-12)  # a budget at an intermediate rung
     assert any(a == b > 1e-12 for (a, cut), (b, _) in zip(fire, fire[1:]) if cut)  # rung kept
     for (rung, cut), (after, _) in zip(fire, fire[1:]):

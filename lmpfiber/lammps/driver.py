@@ -181,9 +181,11 @@ class LammpsShear:
         """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes
         towards a rung (newton_ftol first, then 10x tighter, ending at ``ftol``) and Newton
         tries to finish from there. Each failed attempt triples the next one's iteration cap
-        (newton_first, ... up to newton_maxiter), and ``style`` runs at most newton_after x
-        cap / newton_first iterations between attempts, so a stalled ``style`` hands back to
-        Newton; the rung tightens once ``style`` or Newton has reached it. A failed attempt
+        (newton_first, ... up to newton_maxiter), and after the first attempt ``style`` runs
+        at most newton_after x cap / newton_first iterations between attempts, so a stalled
+        ``style`` hands back to Newton; the rung tightens once ``style`` or Newton has reached
+        it. The first run reaches newton_ftol whatever it costs: Newton steps from far above
+        a minimum can land in another basin. A failed attempt
         is not wasted: near gamma_c it moves the state along the flat valley that ``style``
         crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent,
         or ``style`` stops at the last rung for another reason than its iteration budget."""
@@ -197,7 +199,9 @@ class LammpsShear:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
             cap = min(first * 3 ** failed, m.newton_maxiter)
-            self._set(ftol=rung, maxiter=min(left, m.newton_after * cap // first))
+            # the first run reaches newton_ftol unbudgeted: Newton starts near a minimum
+            budget = left if failed == 0 else m.newton_after * cap // first
+            self._set(ftol=rung, maxiter=min(left, budget))
             try:
                 self._run("relax")
             finally:

@@ -46,11 +46,11 @@ class Minimizer:
     newton_maxiter  iteration cap of the later attempts (2000: near gamma_c at W = 100 a
                     valley that FIRE crawls through for 1e5 iterations takes Newton 500-2000;
                     20 left FIRE stalling for 1e6 iterations at W = 50)
-    newton_after    ``style`` iterations between Newton attempts, at every rung, growing with
-                    the attempt cap (newton_after x cap / newton_first: 2k, 6k, 18k, 54k,
-                    162k, 200k): a stalled ``style`` hands back to Newton instead of running to
-                    maxiter (W = 100 near gamma_c: 1.8-2.2x faster trials than a budget at the
-                    last rung only, ``benchmarks/results/near_critical.md``, session 9)
+    newton_after    ``style`` iterations between Newton attempts, at every rung after the
+                    first attempt, growing with the attempt cap (newton_after x cap /
+                    newton_first: 6k, 18k, 54k, 162k, 200k): a stalled ``style`` hands back to
+                    Newton instead of running to maxiter (``benchmarks/results/near_critical.md``,
+                    session 9). The first ``style`` run reaches newton_ftol unbudgeted
     """
 
     style: str = "fire"
