@@ -185,10 +185,10 @@ class LammpsShear:
         at most newton_after x cap / newton_first iterations between attempts, so a stalled
         ``style`` hands back to Newton; the rung tightens once ``style`` or Newton has reached
         it. The first run reaches newton_ftol whatever it costs: Newton steps from far above
-        a minimum can land in another basin. A failed attempt
-        is not wasted: near gamma_c it moves the state along the flat valley that ``style``
-        crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent,
-        or ``style`` stops at the last rung for another reason than its iteration budget."""
+        a minimum can land in another basin. A failed attempt is not wasted: near gamma_c it
+        moves the state along the flat valley that ``style`` crawls through. Ends when the
+        force 2-norm is <= ftol, maxiter iterations are spent, or ``style`` stops at the last
+        rung for another reason than its iteration budget."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
@@ -200,8 +200,8 @@ class LammpsShear:
             left = m.maxiter - info["iterations"]
             cap = min(first * 3 ** failed, m.newton_maxiter)
             # the first run reaches newton_ftol unbudgeted: Newton starts near a minimum
-            budget = left if failed == 0 else m.newton_after * cap // first
-            self._set(ftol=rung, maxiter=min(left, budget))
+            budget = left if failed == 0 else min(left, m.newton_after * cap // first)
+            self._set(ftol=rung, maxiter=budget)
             try:
                 self._run("relax")
             finally:

@@ -41,8 +41,9 @@ class Minimizer:
     newton_first    iteration cap of the first Newton attempt of a minimization; each failed
                     attempt triples the next one's, all capped by newton_maxiter. States in
                     the quadratic basin (floppy, sweep) converge within it; near gamma_c a
-                    Newton iteration costs as much as ~300 FIRE ones (W = 100), so attempts
-                    made far from the basin stay short
+                    Newton iteration costs as much as ~50-80 FIRE ones (W = 100, qdldl
+                    factorization; ~300 with the earlier LU), so attempts made far from the
+                    basin stay short
     newton_maxiter  iteration cap of the later attempts (2000: near gamma_c at W = 100 a
                     valley that FIRE crawls through for 1e5 iterations takes Newton 500-2000;
                     20 left FIRE stalling for 1e6 iterations at W = 50)

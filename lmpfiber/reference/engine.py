@@ -274,8 +274,9 @@ class _Factorizations:
     """L D L^T factorizations (qdldl, no pivoting, AMD fill-reducing order) of symmetric
     matrices with one sparsity pattern, given as their upper triangle in CSC with every
     diagonal entry stored. The ordering and the symbolic analysis are made once per pattern
-    and solver slot; each later factorization is numeric only (W = 70 Hessian: 2.7 ms, against 10 ms for the
-    SuperLU LU of the full matrix it replaces, ``benchmarks/results/near_critical.md``).
+    and solver slot; each later factorization is numeric only (W = 70 Hessian: 2.7 ms,
+    against 10 ms for the SuperLU LU of the full matrix it replaces,
+    ``benchmarks/results/near_critical.md``).
 
     Two solver slots, so that a positive definite factorization can be kept while other
     shifts are tried; every factorization has a token, and a solver is valid only while its
