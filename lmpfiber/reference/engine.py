@@ -272,10 +272,11 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
 
 class _Factorizations:
     """L D L^T factorizations (qdldl, no pivoting, AMD fill-reducing order) of symmetric
-    matrices with one sparsity pattern, given as their upper triangle in CSC with every
-    diagonal entry stored. The ordering and the symbolic analysis are made once per pattern
-    and solver slot; each later factorization is numeric only (W = 70 Hessian: 2.7 ms,
-    against 10 ms for the SuperLU LU of the full matrix it replaces,
+    matrices with one sparsity pattern, given in canonical CSR (sorted, no duplicates); qdldl
+    factors their upper triangle in CSC, every diagonal entry stored. The ordering, the
+    symbolic analysis and the map from the CSR entries to that upper triangle are made once
+    per pattern (and solver slot); each later factorization is numeric only (W = 70 Hessian:
+    2.7 ms, against 10 ms for the SuperLU LU of the full matrix it replaces,
     ``benchmarks/results/near_critical.md``).
 
     Two solver slots, so that a positive definite factorization can be kept while other
@@ -285,23 +286,43 @@ class _Factorizations:
 
     _cache = threading.local()
 
-    def __init__(self, upper: sp.csc_matrix):
-        self.shape = upper.shape
-        self.indptr, self.indices = upper.indptr.copy(), upper.indices.copy()
+    def __init__(self, pattern: sp.csr_matrix):
+        n = pattern.shape[0]
+        self.shape = pattern.shape
+        self._csr = (pattern.indptr.copy(), pattern.indices.copy())
+        rows = np.repeat(np.arange(n), np.diff(pattern.indptr))
+        lower = np.flatnonzero(pattern.indices <= rows)
+        stored = np.zeros(n, dtype=bool)
+        stored[rows[pattern.indices == rows]] = True
+        missing = np.flatnonzero(~stored)  # diagonal entries to store as zeros
+        # the lower triangle in CSR is the upper one in CSC (symmetric): column = CSR row
+        col, row = np.r_[rows[lower], missing], np.r_[pattern.indices[lower], missing]
+        order = np.lexsort((row, col))
+        #: position in ``np.append(data, 0)`` of each upper-CSC entry (the 0 for a missing
+        #: diagonal entry)
+        self._take = np.r_[lower, np.full(len(missing), pattern.nnz)][order]
+        self.indices = row[order].astype(np.int32)
+        self.indptr = np.searchsorted(col[order], np.arange(n + 1)).astype(np.int32)
+        #: positions of the diagonal entries in the upper-CSC data (last in each column)
+        self.diagonal = self.indptr[1:] - 1
         self._solvers: list = [None, None]
         self._tokens = [0, 0]
         self._count = 0
 
     @classmethod
-    def of(cls, upper: sp.csc_matrix) -> "_Factorizations":
-        """The factorizations of ``upper``'s pattern in this thread (a new instance when the
-        pattern is not the last one seen)."""
+    def of(cls, matrix: sp.csr_matrix) -> "_Factorizations":
+        """The factorizations of canonical CSR ``matrix``'s pattern in this thread (a new
+        instance when the pattern is not the last one seen)."""
         last = getattr(cls._cache, "last", None)
-        if (last is None or last.shape != upper.shape
-                or not np.array_equal(last.indptr, upper.indptr)
-                or not np.array_equal(last.indices, upper.indices)):
-            last = cls._cache.last = cls(upper)
+        if (last is None or last.shape != matrix.shape
+                or not all(a is b or np.array_equal(a, b)
+                           for a, b in zip(last._csr, (matrix.indptr, matrix.indices)))):
+            last = cls._cache.last = cls(matrix)
         return last
+
+    def upper(self, data: np.ndarray) -> np.ndarray:
+        """The upper-CSC data of the matrix with CSR ``data`` on this pattern (a new array)."""
+        return np.append(data, 0.0)[self._take]
 
     def factor(self, data: np.ndarray, keep: int | None
                ) -> tuple[int, Callable[[np.ndarray], np.ndarray]] | None:
@@ -320,7 +341,7 @@ class _Factorizations:
             except RuntimeError:  # a zero pivot: analyse on a safe matrix, then refactor
                 safe = m.copy()
                 gershgorin = abs(m).sum(axis=0) + abs(m).sum(axis=1).T  # row sums of M
-                safe.data[self.indptr[1:] - 1] += float(gershgorin.max()) + 1.0
+                safe.data[self.diagonal] += float(gershgorin.max()) + 1.0
                 solver = qdldl.Solver(safe, upper=True)
                 solver.update(m, upper=True)
             self._solvers[slot] = solver
@@ -342,26 +363,14 @@ class _ShiftedHessian:
     (>= the floor, the floor times 8^k) is searched once per Hessian and kept."""
 
     def __init__(self, h: sp.spmatrix, shift_floor: float):
+        h = h.tocsr()
+        if not h.has_canonical_format:  # sorted, each entry once (qdldl keeps one of duplicates)
+            h = h.copy()
+            h.sum_duplicates()
         self.matrix = h
         self.shift_floor = shift_floor
-        n = h.shape[0]
-        lower = h.tocsr(copy=True)
-        lower.sum_duplicates()  # sorted, each entry once (qdldl keeps one of duplicates)
-        keep = lower.indices <= np.repeat(np.arange(n), np.diff(lower.indptr))
-        # the lower triangle in CSR is the upper one in CSC (H is symmetric)
-        upper = sp.csc_matrix((lower.data[keep], lower.indices[keep],
-                               np.r_[0, np.cumsum(keep)][lower.indptr]), shape=h.shape)
-        last = upper.indptr[1:] - 1
-        if (np.diff(upper.indptr) == 0).any() or not np.array_equal(upper.indices[last],
-                                                                     np.arange(n)):
-            coo = upper.tocoo()  # store the whole diagonal (explicit zeros kept)
-            upper = sp.csc_matrix((np.r_[coo.data, np.zeros(n)],
-                                   (np.r_[coo.row, np.arange(n)], np.r_[coo.col, np.arange(n)])),
-                                  shape=h.shape)
-            upper.sort_indices()
-            last = upper.indptr[1:] - 1
-        self._upper, self._diagonal = upper, last
-        self._ldl = _Factorizations.of(upper)
+        self._ldl = _Factorizations.of(h)
+        self._upper = self._ldl.upper(h.data)
         # (shift, solver, token) of the smallest positive definite and the last factorization
         self._pd: tuple[float, Callable[[np.ndarray], np.ndarray], int] | None = None
         self._last: tuple[float, Callable[[np.ndarray], np.ndarray] | None, int] | None = None
@@ -376,8 +385,8 @@ class _ShiftedHessian:
         return self._last[1]
 
     def _factor(self, shift: float) -> tuple[int, Callable[[np.ndarray], np.ndarray]] | None:
-        data = self._upper.data.copy()
-        data[self._diagonal] += shift
+        data = self._upper.copy()
+        data[self._ldl.diagonal] += shift
         keep = self._pd[2] if self._pd is not None else None
         return self._ldl.factor(data, keep)
 
