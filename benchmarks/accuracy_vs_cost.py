@@ -48,6 +48,7 @@ from lmpfiber.generators import generate, triangular
 from lmpfiber.io.atomic import write_text_atomic
 from lmpfiber.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import Protocol, critical_strain
+from lmpfiber.provenance import code_digest
 
 RESULTS = Path(__file__).parent / "results"
 SIGMA_FLOOR = 1e-8
@@ -86,17 +87,19 @@ def run(net, name: str, protocol: Protocol) -> dict:
     rows = []
     comp = f"sigma_{shear_component(net.dim)}"
     protocol = dataclasses.replace(protocol, **FAMILIES[name.split(":")[0]][1])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     settings = minimizer(name)
     try:
         with LammpsShear(net, minimizer=settings) as sim:
             r = critical_strain(sim, protocol, on_step=rows.append)
     except ConvergenceError as err:
         return {"name": name, "failed": str(err).split(";")[0],
-                "seconds": time.perf_counter() - t0}
-    seconds = time.perf_counter() - t0
+                "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
+                "code": code_digest()}
+    seconds, cpu_seconds = time.perf_counter() - t0, time.process_time() - c0
     bracket = [(row["gamma"], row[comp]) for row in rows if row["phase"] == "bracketing"]
     return {"name": name, "gamma_c": r.gamma_c, "K_c": r.K_c, "seconds": seconds,
+            "cpu_seconds": cpu_seconds, "code": code_digest(),
             "width": r.width, "bisections": r.bisections,
             "bisection_stop": r.bisection_stop and r.bisection_stop.split(";")[0],
             "sweep_stop": r.sweep_stop and r.sweep_stop.split(";")[0],
@@ -139,8 +142,8 @@ def reference_of(runs: dict) -> str | None:
 
 
 def table(cache: dict) -> str:
-    lines = ["| network | strategy | γc rel. err | Kc rel. err | σ rel. err | wall s | "
-             "evaluations | iterations |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| network | strategy | γc rel. err | Kc rel. err | σ rel. err | wall s | CPU s | "
+             "evaluations | iterations |", "|---|---|---|---|---|---|---|---|---|"]
     for W, runs in sorted(cache.items(), key=_order):
         reference = reference_of(runs)
         if reference is None:
@@ -149,16 +152,36 @@ def table(cache: dict) -> str:
         for name, res in sorted(runs.items(), key=lambda kv: kv[1]["seconds"]):
             if "failed" in res:
                 lines.append(f"| {_label(W)} | {name} | failed: {res['failed']} | | | "
-                             f"{res['seconds']:.1f} | | |")
+                             f"{res['seconds']:.1f} | {_cpu(res)} | | |")
                 continue
             e = errors(res, ref)
             tag = " (reference)" if name == reference else ""
             if not finished(res):
                 tag = " (unfinished: K_c not obtained)"
             lines.append(f"| {_label(W)} | {name}{tag} | {e['gamma_c']:.1e} | {e['K_c']:.1e} | "
-                         f"{e['sigma']:.1e} | {res['seconds']:.1f} | {res['evaluations']} | "
-                         f"{res['iterations']} |")
+                         f"{e['sigma']:.1e} | {res['seconds']:.1f} | {_cpu(res)} | "
+                         f"{res['evaluations']} | {res['iterations']} |")
     return "\n".join(lines)
+
+
+def _cpu(res: dict) -> str:
+    """Process time of a run, '-' for entries older than that record."""
+    return f"{res['cpu_seconds']:.1f}" if "cpu_seconds" in res else "-"
+
+
+def provenance(cache: dict) -> str:
+    """Which relaxation code made the newton-family rows: for each Newton ladder
+    (newton_first, newton_maxiter, newton_after) and code digest recorded, the networks."""
+    made: dict[str, list[str]] = {}
+    for key, runs in sorted(cache.items(), key=_order):
+        for name, res in runs.items():
+            if "newton" in res:
+                how = (f"ladder {tuple(res['newton'])}, code "
+                       f"{res.get('code', 'not recorded')}")
+                made.setdefault(how, [])
+                if _label(key) not in made[how]:
+                    made[how].append(_label(key))
+    return "; ".join(f"{how}: {', '.join(nets)}" for how, nets in made.items())
 
 
 def _order(item: tuple[str, dict]) -> tuple[int, str]:
@@ -256,11 +279,10 @@ def main() -> None:
             "max over the bracketing steps with sigma_xy > 1e-8 (sigma_xz in 3D; for settle the "
             "rigid bracketing step is a settled trial, its sigma within the settle bound). "
             "Reference ftol raised above the network's force round-off floor (Mikado). "
-            "newton, settle and interpolated rows: session-7 code (dda3d8a: the Newton "
-            "ladder of caps 20, 60, 180, 200 with a FIRE budget of 20k at the last rung, the "
-            "shift search warm-started; the W = 50 rows: 70d02cf, the same relaxation code); "
+            "newton, settle and interpolated rows, by Newton ladder (newton_first, "
+            f"newton_maxiter, newton_after) and code digest: {provenance(cache)}; "
             "delete cache entries to redo them. "
-            "Wall times on a shared "
+            "Wall and CPU (process) times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
     (RESULTS / "accuracy_vs_cost.md").write_text(text)
     plot(cache, RESULTS / "accuracy_vs_cost.png")

@@ -2,7 +2,8 @@
 
     python benchmarks/protocol_cost.py --W 20 50 100 --seed 1 [--z 3.3] [--min fire]
         [--polish newton] [--settle 0.25] [--newton-maxiter 200] [--log] [--bracketing-only]
-        [--direction 1|-1] [--search bisection|interpolated] [--journal DIR [--keep-journal]]
+        [--direction 1|-1] [--search bisection|interpolated] [--bisections 20]
+        [--journal DIR [--keep-journal]]
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
 triangular network per size and prints a markdown table, one row as each size finishes. The
@@ -18,7 +19,7 @@ memory instead: it shows that a large network (W = 200) runs, where a whole samp
 fit the time. ``--direction`` runs one shear direction only (each starts from the relaxed
 gamma = 0 state, so the two directions of a large sample can run as two processes; their
 CPU times add up). ``--journal DIR`` keeps one journal per run there (named by size, z, seed,
-direction and a non-default search), so a killed run resumes; ``--keep-journal`` keeps it
+direction, a non-default search and bisection count), so a killed run resumes; ``--keep-journal`` keeps it
 after the row is printed, so that a rerun replays the finished run.
 """
 
@@ -86,6 +87,8 @@ def main(argv: list[str] | None = None) -> None:
                     help="Protocol.settle, a number or 'off' (default off)")
     ap.add_argument("--search", choices=SEARCHES, default="bisection",
                     help="Protocol.search: trial placement in the bracket (default bisection)")
+    ap.add_argument("--bisections", type=int, default=Protocol().bisections,
+                    help="Protocol.bisections (default %(default)s, the paper's)")
     ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
     ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
     ap.add_argument("--bracketing-only", action="store_true",
@@ -101,7 +104,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     if args.keep_journal and args.journal is None:
         ap.error("--keep-journal needs --journal DIR")
-    protocol = Protocol(settle=args.settle, search=args.search)
+    protocol = Protocol(settle=args.settle, search=args.search, bisections=args.bisections)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
                           newton_maxiter=args.newton_maxiter)
     print(f"protocol: {protocol}; minimizer: {minimizer}; z = {args.z}, seed = {args.seed}\n")
@@ -127,6 +130,8 @@ def main(argv: list[str] | None = None) -> None:
             journal = None if args.journal is None else (
                 args.journal / (f"W{W}_z{args.z:g}_seed{args.seed}_d{args.direction or 0}"
                                 + ("" if args.search == "bisection" else f"_{args.search}")
+                                + ("" if args.bisections == Protocol().bisections
+                                   else f"_b{args.bisections}")
                                 + ".journal"))
             run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None,
                              directions=directions, journal=journal)
