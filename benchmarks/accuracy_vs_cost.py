@@ -175,7 +175,7 @@ def provenance(cache: dict) -> str:
     made: dict[str, list[str]] = {}
     for key, runs in sorted(cache.items(), key=_order):
         for name, res in runs.items():
-            if "newton" in res:
+            if FAMILIES[name.split(":")[0]][0]["polish"] == "newton":
                 how = (f"ladder {tuple(res['newton'])}, code "
                        f"{res.get('code', 'not recorded')}")
                 made.setdefault(how, [])

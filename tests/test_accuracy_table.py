@@ -39,3 +39,19 @@ def test_unfinished_fire_is_no_reference(avc):
     assert row["newton:1e-10"][4] == f"{0.2 / 2.2:.1e}"  # sigma: max over the bracket
     runs["fire:1e-13"] = _run("fire:1e-13", 0.38556610, 0.0368)
     assert avc.reference_of(runs) == "fire:1e-13"  # a finished FIRE run comes first
+
+
+def test_provenance_names_the_ladder_and_code_of_newton_rows(avc):
+    """The table's header states which Newton ladder and code made the newton-family rows (not
+    the FIRE ones, which record the same settings), and the CPU column is '-' for entries
+    older than that record."""
+    fire = {**_run("fire:1e-12", 0.38, 0.03), "newton": [20, 200, 20000]}
+    settle = {**_run("settle:1e-12", 0.38, 0.03), "newton": [20, 2000, 2000], "code": "abc",
+              "cpu_seconds": 2.5}
+    old = {**_run("newton:1e-12", 0.38, 0.03), "newton": [20, 200, 20000]}
+    cache = {"20": {"fire:1e-12": fire, "settle:1e-12": settle}, "50": {"newton:1e-12": old}}
+    assert avc.provenance(cache) == ("ladder (20, 2000, 2000), code abc: triangular W=20; "
+                                     "ladder (20, 200, 20000), code not recorded: "
+                                     "triangular W=50")
+    rows = {line.split(" | ")[1]: line.split(" | ") for line in avc.table(cache).splitlines()[2:]}
+    assert rows["settle:1e-12"][6] == "2.5" and rows["fire:1e-12 (reference)"][6] == "-"
