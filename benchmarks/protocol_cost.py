@@ -1,8 +1,8 @@
 """Wall time of the per-sample protocol (lmpfiber sample) and its split, for several sizes.
 
     python benchmarks/protocol_cost.py --W 20 50 100 --seed 1 [--z 3.3] [--min fire]
-        [--polish newton] [--settle 0.25] [--newton-maxiter 200] [--log] [--bracketing-only]
-        [--direction 1|-1] [--search bisection|interpolated] [--bisections 20]
+        [--polish newton] [--settle 0.25] [--newton-maxiter 2000] [--newton-after N] [--log]
+        [--bracketing-only] [--direction 1|-1] [--search bisection|interpolated] [--bisections 20]
         [--journal DIR [--keep-journal]]
 
 Runs the full protocol (both directions: bracketing, bisection, sweep) with LAMMPS on one
@@ -19,8 +19,9 @@ memory instead: it shows that a large network (W = 200) runs, where a whole samp
 fit the time. ``--direction`` runs one shear direction only (each starts from the relaxed
 gamma = 0 state, so the two directions of a large sample can run as two processes; their
 CPU times add up). ``--journal DIR`` keeps one journal per run there (named by size, z, seed,
-direction, a non-default search and bisection count), so a killed run resumes; ``--keep-journal`` keeps it
-after the row is printed, so that a rerun replays the finished run.
+direction, a non-default search, bisection count and newton_after), so a killed run resumes;
+``--keep-journal`` keeps it after the row is printed, so that a rerun replays the finished
+run.
 """
 
 from __future__ import annotations
@@ -90,6 +91,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--bisections", type=int, default=Protocol().bisections,
                     help="Protocol.bisections (default %(default)s, the paper's)")
     ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
+    ap.add_argument("--newton-after", type=int, default=Minimizer().newton_after)
     ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
     ap.add_argument("--bracketing-only", action="store_true",
                     help="stop at the first rigid bracketing state (of --direction, default +1)")
@@ -106,7 +108,7 @@ def main(argv: list[str] | None = None) -> None:
         ap.error("--keep-journal needs --journal DIR")
     protocol = Protocol(settle=args.settle, search=args.search, bisections=args.bisections)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
-                          newton_maxiter=args.newton_maxiter)
+                          newton_maxiter=args.newton_maxiter, newton_after=args.newton_after)
     print(f"protocol: {protocol}; minimizer: {minimizer}; z = {args.z}, seed = {args.seed}\n")
     if args.bracketing_only:
         print("| W | nodes | bonds | ftol | wall (s) | CPU (s) | floppy steps | first rigid gamma "
@@ -132,6 +134,8 @@ def main(argv: list[str] | None = None) -> None:
                                 + ("" if args.search == "bisection" else f"_{args.search}")
                                 + ("" if args.bisections == Protocol().bisections
                                    else f"_b{args.bisections}")
+                                + ("" if args.newton_after == Minimizer().newton_after
+                                   else f"_na{args.newton_after}")
                                 + ".journal"))
             run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None,
                              directions=directions, journal=journal)
