@@ -49,9 +49,11 @@ class Minimizer:
                     20 left FIRE stalling for 1e6 iterations at W = 50)
     newton_after    ``style`` iterations between Newton attempts, at every rung after the
                     first attempt, growing with the attempt cap (newton_after x cap /
-                    newton_first: 6k, 18k, 54k, 162k, 200k): a stalled ``style`` hands back to
-                    Newton instead of running to maxiter (``benchmarks/results/near_critical.md``,
-                    session 9). The first ``style`` run reaches newton_ftol unbudgeted
+                    newton_first: 1.5k, 4.5k, 13.5k, 40.5k, 50k): a stalled ``style`` hands
+                    back to Newton instead of running to maxiter. 500: the four dearest trials
+                    of a W = 100 direction 1.9x faster than with 2000 (200, 1000 and 8000
+                    slower), W = 20-50 samples as fast; ``benchmarks/results/near_critical.md``,
+                    sessions 9-10. The first ``style`` run reaches newton_ftol unbudgeted
     """
 
     style: str = "fire"
@@ -65,7 +67,7 @@ class Minimizer:
     newton_ftol: float = 1e-7
     newton_first: int = 20
     newton_maxiter: int = 2000
-    newton_after: int = 2000
+    newton_after: int = 500
 
     def __post_init__(self):
         if self.style not in MIN_STYLES:
