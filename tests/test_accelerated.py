@@ -137,10 +137,25 @@ def test_newton_ladder_budgets_every_rung(network):
     assert runs[0] == "fire to 0.0001: force tolerance"
     assert any(cut for rung, cut in fire if rung > 1e-12)  # a budget at an intermediate rung
     assert any(a == b > 1e-12 for (a, cut), (b, _) in zip(fire, fire[1:]) if cut)  # rung kept
-    for (rung, cut), (after, _) in zip(fire, fire[1:]):
-        tighter = max(1e-12, 0.1 * rung)
-        assert after == pytest.approx(tighter) if not cut else after in (rung, pytest.approx(tighter))
+    for (rung, cut), (after, _) in zip(fire, fire[1:]):  # kept, or tightened by decades
+        decades = np.log10(rung / after)
+        assert (cut and after == rung) or after == pytest.approx(1e-12) or (
+            decades > 0.99 and decades == pytest.approx(round(decades)))
     assert len(newton) == len(fire) - 1 or len(newton) == len(fire)
+
+
+@pytest.mark.parametrize("rung, fnorm, expected", [
+    (1e-7, 5e-8, 1e-8),     # one decade: the state does not meet the next rung
+    (1e-7, 7.4e-9, 1e-9),   # past 1e-8, which the state already meets
+    (1e-8, 7.0e-12, 3.2e-12),  # past every rung: exactly ftol
+    (1e-10, 2e-9, 1e-11),   # reached by style and left above by Newton: one decade
+    (3.3e-12, 1e-13, 3.2e-12),  # within 1 % of ftol: ftol
+])
+def test_next_rung_skips_the_rungs_already_met(rung, fnorm, expected):
+    """Once a rung is reached the ladder tightens it past every rung the state meets, so that
+    style has work to do before the next, longer Newton attempt."""
+    from lmpfiber.lammps.driver import _next_rung
+    assert _next_rung(rung, 3.2e-12, fnorm) == pytest.approx(expected, rel=1e-12)
 
 
 def test_newton_result_is_lammps_own_evaluation(network):

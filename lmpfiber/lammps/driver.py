@@ -43,6 +43,19 @@ class LammpsState:
     positions: np.ndarray
 
 
+def _next_rung(rung: float, ftol: float, fnorm: float) -> float:
+    """The Newton ladder's next rung once ``rung`` is reached: 10x tighter, and on past every
+    rung the state's force 2-norm ``fnorm`` already meets (exactly ``ftol`` at the end). A
+    rung already met would give ``style`` nothing to do before the next, longer Newton
+    attempt: W = 100 -1, a sweep state at force 7.0e-12 (ftol 3.2e-12, Newton's round-off
+    floor there) took Newton attempts of 180, 540 and 1620 iterations at the rungs 1e-9 ..
+    1e-11 (37 s), then FIRE 30 iterations to ftol."""
+    while True:
+        rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung
+        if rung <= ftol or fnorm > rung:
+            return rung
+
+
 def parse_minimize_log(text: str) -> dict:
     """Stop criterion, iterations, evaluations, final force 2-norm and max of the last
     ``minimize`` in a LAMMPS log excerpt."""
@@ -183,9 +196,10 @@ class LammpsShear:
         tries to finish from there. Each failed attempt triples the next one's iteration cap
         (newton_first, ... up to newton_maxiter), and after the first attempt ``style`` runs
         at most newton_after x cap / newton_first iterations between attempts, so a stalled
-        ``style`` hands back to Newton; the rung tightens once ``style`` or Newton has reached
-        it. The first run reaches newton_ftol whatever it costs: Newton steps from far above
-        a minimum can land in another basin. A failed attempt is not wasted: near gamma_c it
+        ``style`` hands back to Newton; once ``style`` or Newton has reached the rung it
+        tightens past every rung the state already meets (:func:`_next_rung`). The first run
+        reaches newton_ftol whatever it costs: Newton steps from far above a minimum can land
+        in another basin. A failed attempt is not wasted: near gamma_c it
         moves the state along the flat valley that ``style`` crawls through. Ends when the
         force 2-norm is <= ftol, maxiter iterations are spent, or ``style`` stops at the last
         rung for another reason than its iteration budget."""
@@ -219,8 +233,8 @@ class LammpsShear:
             if info["fnorm"] <= ftol:
                 break
             failed += 1
-            if not budget_spent or info["fnorm"] <= rung:  # the rung is reached: tighten it
-                rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung  # exactly ftol at the end
+            if not budget_spent or info["fnorm"] <= rung:
+                rung = _next_rung(rung, ftol, info["fnorm"])
         info["stop"] = "; ".join(stops)
         return info
 
