@@ -315,7 +315,7 @@ class _Factorizations:
         instance when the pattern is not the last one seen)."""
         last = getattr(cls._cache, "last", None)
         if (last is None or last.shape != matrix.shape
-                or not all(a is b or np.array_equal(a, b)
+                or not all(np.array_equal(a, b)
                            for a, b in zip(last._csr, (matrix.indptr, matrix.indices)))):
             last = cls._cache.last = cls(matrix)
         return last
