@@ -89,24 +89,25 @@ def run(net, name: str, protocol: Protocol) -> dict:
     protocol = dataclasses.replace(protocol, **FAMILIES[name.split(":")[0]][1])
     t0, c0 = time.perf_counter(), time.process_time()
     settings = minimizer(name)
+    made = {"code": code_digest(),
+            "newton": [getattr(settings, k)
+                       for k in ("newton_first", "newton_maxiter", "newton_after")]}
     try:
         with LammpsShear(net, minimizer=settings) as sim:
             r = critical_strain(sim, protocol, on_step=rows.append)
     except ConvergenceError as err:
         return {"name": name, "failed": str(err).split(";")[0],
                 "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
-                "code": code_digest()}
+                **made}
     seconds, cpu_seconds = time.perf_counter() - t0, time.process_time() - c0
     bracket = [(row["gamma"], row[comp]) for row in rows if row["phase"] == "bracketing"]
     return {"name": name, "gamma_c": r.gamma_c, "K_c": r.K_c, "seconds": seconds,
-            "cpu_seconds": cpu_seconds, "code": code_digest(),
+            "cpu_seconds": cpu_seconds, **made,
             "width": r.width, "bisections": r.bisections,
             "bisection_stop": r.bisection_stop and r.bisection_stop.split(";")[0],
             "sweep_stop": r.sweep_stop and r.sweep_stop.split(";")[0],
             "evaluations": int(sum(row["evaluations"] for row in rows)),
             "iterations": int(sum(row["iterations"] for row in rows)),
-            "newton": [getattr(settings, k)
-                       for k in ("newton_first", "newton_maxiter", "newton_after")],
             "bracket": bracket}
 
 
