@@ -192,14 +192,14 @@ class LammpsShear:
 
     def _newton_minimize(self, ftol: float) -> dict:
         """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes
-        towards a rung (newton_ftol first, then 10x tighter, ending at ``ftol``) and Newton
-        tries to finish from there. Each failed attempt triples the next one's iteration cap
-        (newton_first, ... up to newton_maxiter), and after the first attempt ``style`` runs
-        at most newton_after x cap / newton_first iterations between attempts, so a stalled
-        ``style`` hands back to Newton; once ``style`` or Newton has reached the rung it
-        tightens past every rung the state already meets (:func:`_next_rung`). The first run
-        reaches newton_ftol whatever it costs: Newton steps from far above a minimum can land
-        in another basin. A failed attempt is not wasted: near gamma_c it
+        towards a rung (newton_ftol first, then tighter by decades, ending at ``ftol``) and
+        Newton tries to finish from there. Each failed attempt triples the next one's
+        iteration cap (newton_first, ... up to newton_maxiter), and after the first attempt
+        ``style`` runs at most newton_after x cap / newton_first iterations between attempts,
+        so a stalled ``style`` hands back to Newton; once ``style`` or Newton has reached the
+        rung it tightens past every rung the state already meets (:func:`_next_rung`). The
+        first run reaches newton_ftol whatever it costs: Newton steps from far above a
+        minimum can land in another basin. A failed attempt is not wasted: near gamma_c it
         moves the state along the flat valley that ``style`` crawls through. Ends when the
         force 2-norm is <= ftol, maxiter iterations are spent, or ``style`` stops at the last
         rung for another reason than its iteration budget."""
