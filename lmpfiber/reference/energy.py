@@ -37,10 +37,12 @@ def _energy(length: np.ndarray, rest_lengths: np.ndarray, mu: float) -> float:
 def _gradient(n_nodes: int, bonds: np.ndarray, r: np.ndarray, length: np.ndarray,
               rest_lengths: np.ndarray, mu: float) -> np.ndarray:
     f = (bond_tension(length, rest_lengths, mu) / length)[:, None] * r  # dE/dr_j of each bond
-    grad = np.zeros((n_nodes, r.shape[1]))
-    np.add.at(grad, bonds[:, 1], f)
-    np.add.at(grad, bonds[:, 0], -f)
-    return grad
+    # +f on each bond's node j, then -f on its node i, summed in bond order (as np.add.at
+    # would, bit for bit, at a quarter of its cost)
+    nodes = np.concatenate([bonds[:, 1], bonds[:, 0]])
+    f = np.concatenate([f, -f])
+    return np.stack([np.bincount(nodes, weights=f[:, a], minlength=n_nodes)
+                     for a in range(r.shape[1])], axis=1)
 
 
 def energy(positions: np.ndarray, box: Box, bonds: np.ndarray, rest_lengths: np.ndarray,
@@ -57,9 +59,12 @@ def gradient(positions: np.ndarray, box: Box, bonds: np.ndarray, rest_lengths: n
 
 
 def energy_and_gradient(positions: np.ndarray, box: Box, bonds: np.ndarray,
-                        rest_lengths: np.ndarray, mu: float = MU) -> tuple[float, np.ndarray]:
-    """``(energy(...), gradient(...))`` from one pass over the bonds."""
-    r, length = bond_geometry(positions, box, bonds)
+                        rest_lengths: np.ndarray, mu: float = MU, *,
+                        geometry: tuple[np.ndarray, np.ndarray] | None = None
+                        ) -> tuple[float, np.ndarray]:
+    """``(energy(...), gradient(...))`` from one pass over the bonds; ``geometry``: the
+    :func:`bond_geometry` of these positions, if already at hand."""
+    r, length = bond_geometry(positions, box, bonds) if geometry is None else geometry
     return (_energy(length, rest_lengths, mu),
             _gradient(len(positions), bonds, r, length, rest_lengths, mu))
 
@@ -69,7 +74,8 @@ ROUND_OFF_ALLOWANCE = 64.0
 
 
 def energy_change(positions: np.ndarray, box: Box, bonds: np.ndarray,
-                  rest_lengths: np.ndarray, step: np.ndarray, mu: float = MU
+                  rest_lengths: np.ndarray, step: np.ndarray, mu: float = MU, *,
+                  geometry: tuple[np.ndarray, np.ndarray] | None = None
                   ) -> tuple[float, float]:
     """Energy change E(x + step) - E(x) without the cancellation of subtracting two totals,
     and its round-off (energy units). ``step`` (N, dim) is a node displacement smaller than
@@ -80,8 +86,9 @@ def energy_change(positions: np.ndarray, box: Box, bonds: np.ndarray,
     difference of totals loses eps x (coordinate size) x sum |t| (W = 50, stressed sweep
     state: ~1e-17, the decrease of a Newton step at force 2-norm 1e-8), which this avoids.
     Its round-off, eps x sum (|t| |dr| + |dE_b|) (the first term from the dot product of a
-    rotating bond), times :data:`ROUND_OFF_ALLOWANCE`."""
-    r, length = bond_geometry(positions, box, bonds)
+    rotating bond), times :data:`ROUND_OFF_ALLOWANCE`. ``geometry``: the :func:`bond_geometry`
+    of ``positions``, if already at hand."""
+    r, length = bond_geometry(positions, box, bonds) if geometry is None else geometry
     s = np.asarray(step, dtype=float)
     dr = s[bonds[:, 1]] - s[bonds[:, 0]]
     new = np.linalg.norm(r + dr, axis=1)
@@ -94,10 +101,12 @@ def energy_change(positions: np.ndarray, box: Box, bonds: np.ndarray,
 
 
 def hessian_blocks(positions: np.ndarray, box: Box, bonds: np.ndarray,
-                   rest_lengths: np.ndarray, mu: float = MU) -> np.ndarray:
+                   rest_lengths: np.ndarray, mu: float = MU, *,
+                   geometry: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Each bond's Hessian block k = (mu/l0) n n^T + (t/l) (I - n n^T), n = r/l, shape
-    (Nb, dim, dim) (energy / length^2)."""
-    r, length = bond_geometry(positions, box, bonds)
+    (Nb, dim, dim) (energy / length^2); ``geometry``: the :func:`bond_geometry` of
+    ``positions``, if already at hand."""
+    r, length = bond_geometry(positions, box, bonds) if geometry is None else geometry
     dim = r.shape[1]
     n = r / length[:, None]
     nn = n[:, :, None] * n[:, None, :]

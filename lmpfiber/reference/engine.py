@@ -28,8 +28,8 @@ from ..shear import StepResult, check_loosen
 from ..bending import bending_triplets
 from .bending import (bending_energy, bending_gradient, bending_hessian, bending_stress,
                       deflections)
-from .energy import (ROUND_OFF_ALLOWANCE, HessianPattern, energy_and_gradient, energy_change,
-                     hessian_blocks, stress)
+from .energy import (ROUND_OFF_ALLOWANCE, HessianPattern, bond_geometry, energy_and_gradient,
+                     energy_change, hessian_blocks, stress)
 
 #: Trust radius bounds of the Newton polish, in units of its initial radius.
 _RADIUS_MIN, _RADIUS_MAX = 1e-14, 10.0
@@ -156,9 +156,20 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
     coordinate size / bond length), times the allowance of :func:`.energy.energy_change`."""
     shape = (network.n_nodes, network.dim)
     args = (box, network.bonds, network.rest_lengths, mu)
+    # bond geometry of the last two positions seen: a Newton iteration evaluates fun at the
+    # trial point, then (accepted) change and hess at it
+    seen: list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = []
+
+    def geometry(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        for y, found in seen:
+            if np.array_equal(x, y):
+                return found
+        found = bond_geometry(x.reshape(shape), *args[:2])
+        seen[:] = [(x.copy(), found)] + seen[:1]
+        return found
 
     def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
-        e, g = energy_and_gradient(x.reshape(shape), *args)
+        e, g = energy_and_gradient(x.reshape(shape), *args, geometry=geometry(x))
         if bend:
             e += bending_energy(x.reshape(shape), *bend)
             g += bending_gradient(x.reshape(shape), *bend)
@@ -167,7 +178,7 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
     pattern = HessianPattern(*shape, network.bonds)
 
     def hess(x: np.ndarray) -> sp.spmatrix:
-        h = pattern(hessian_blocks(x.reshape(shape), *args))
+        h = pattern(hessian_blocks(x.reshape(shape), *args, geometry=geometry(x)))
         if not bend:
             return h
         # summed as COO: a sparse sum would drop exact zeros and change the pattern with x
@@ -176,7 +187,8 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
                              shape=h.shape).tocsr()
 
     def change(x: np.ndarray, step: np.ndarray) -> tuple[float, float]:
-        de, tol = energy_change(x.reshape(shape), *args[:3], step.reshape(shape), mu)
+        de, tol = energy_change(x.reshape(shape), *args[:3], step.reshape(shape), mu,
+                                geometry=geometry(x))
         if bend:
             before = bending_energy(x.reshape(shape), *bend)
             de += bending_energy((x + step).reshape(shape), *bend) - before
