@@ -95,9 +95,9 @@ def test_loosened_relaxation_restores_ftol(network, polish):
 
 
 def test_newton_ladder_escalates(network):
-    """Each failed Newton attempt triples the next one's iteration cap (up to newton_maxiter)
-    and the FIRE budget after it (newton_after x cap / newton_first); the first FIRE run has
-    none."""
+    """Each failed Newton attempt triples the next one's iteration cap (up to newton_maxiter);
+    FIRE's budget after it is newton_after, or newton_after x cap / newton_first
+    (:func:`_fire_budget`); the first FIRE run has none."""
     def relaxed(**kwargs):
         with LammpsShear(network, minimizer=Minimizer(polish="newton", **kwargs)) as sim:
             sim.relax()
@@ -113,9 +113,20 @@ def test_newton_ladder_escalates(network):
     assert step.converged and runs[0] == "fire to 0.0001: force tolerance"  # unbudgeted
     cut = [k for k, run in enumerate(fire) if run.endswith("max iterations")]
     assert len(cut) >= 2 and cut == list(range(1, len(cut) + 1))
-    budgets = [30 * min(3 ** k, 9) for k in range(1, len(cut) + 1)]  # 90, 270, 270, ...
     newton = sum(int(k) for k in re.findall(r"newton \((\d+) it\)", step.stop))
-    assert step.iterations > sum(budgets) + newton
+    assert step.iterations > 30 * len(cut) + newton  # each cut run spent at least 30
+
+
+@pytest.mark.parametrize("fire_drop, newton_drop, expected", [
+    (2e-10, 1e-10, 500 * 540 // 20),  # FIRE lowered E more: the budget grows with the cap
+    (1e-12, 5e-11, 500),    # W = 100 valley: Newton lowers E, a grown budget would go unused
+    (3e-12, 0.0, 500 * 540 // 20),  # Newton made no progress: FIRE gets the grown budget
+    (1e-11, 1e-11, 500),    # a tie goes to Newton
+])
+def test_fire_budget_grows_only_while_fire_lowers_the_energy_more(fire_drop, newton_drop,
+                                                                 expected):
+    from lmpfiber.lammps.driver import _fire_budget
+    assert _fire_budget(500, 540, 20, fire_drop, newton_drop) == expected
 
 
 def test_newton_ladder_budgets_every_rung(network):

@@ -56,6 +56,17 @@ def _next_rung(rung: float, ftol: float, fnorm: float) -> float:
             return rung
 
 
+def _fire_budget(after: int, cap: int, first: int, fire_drop: float, newton_drop: float) -> int:
+    """``style``'s iterations before the next Newton attempt of cap ``cap``: newton_after x
+    cap / newton_first while ``style`` pays its way, its last budgeted run lowering the
+    energy by ``fire_drop`` more than the Newton attempt after it did (``newton_drop``), else
+    newton_after. Near gamma_c Newton descends the valley FIRE crawls through and FIRE's grown
+    budgets went unused: W = 100 +1, a floppy trial 1.2e-6 below gamma_c, FIRE runs of 13.5k
+    and 40.5k iterations (15 s) lowered E by 0.5 % and 1.3 %, the Newton attempts around them
+    by 25-65 %; the trial 71 s against 105 s with this rule."""
+    return after * cap // first if fire_drop > newton_drop else after
+
+
 def parse_minimize_log(text: str) -> dict:
     """Stop criterion, iterations, evaluations, final force 2-norm and max of the last
     ``minimize`` in a LAMMPS log excerpt."""
@@ -157,7 +168,7 @@ class LammpsShear:
         lmp = lammps_module()
         p = np.array(self._lmp.numpy.extract_compute("lmpf_p", lmp.LMP_STYLE_GLOBAL,
                                                      lmp.LMP_TYPE_VECTOR), dtype=float)
-        return StepResult(gamma=self._gamma, energy=float(self._lmp.get_thermo("pe")),
+        return StepResult(gamma=self._gamma, energy=self._energy(),
                           stress=tuple(float(v) for v in stress_from_pressure(p)),
                           converged=self._converged(info, ftol), **info)
 
@@ -195,8 +206,9 @@ class LammpsShear:
         towards a rung (newton_ftol first, then tighter by decades, ending at ``ftol``) and
         Newton tries to finish from there. Each failed attempt triples the next one's
         iteration cap (newton_first, ... up to newton_maxiter), and after the first attempt
-        ``style`` runs at most newton_after x cap / newton_first iterations between attempts,
-        so a stalled ``style`` hands back to Newton; once ``style`` or Newton has reached the
+        ``style`` runs at most newton_after iterations between attempts, newton_after x cap /
+        newton_first while it lowers the energy more than Newton (:func:`_fire_budget`), so a
+        stalled ``style`` hands back to Newton; once ``style`` or Newton has reached the
         rung it tightens past every rung the state already meets (:func:`_next_rung`). The
         first run reaches newton_ftol whatever it costs: Newton steps from far above a
         minimum can land in another basin. A failed attempt is not wasted: near gamma_c it
@@ -209,12 +221,15 @@ class LammpsShear:
         rung = max(ftol, m.newton_ftol)
         first = min(m.newton_first, m.newton_maxiter)
         failed = 0
+        fire_drop, newton_drop = 1.0, 0.0  # energy drops of the last style run and attempt
         while True:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
             cap = min(first * 3 ** failed, m.newton_maxiter)
             # the first run reaches newton_ftol unbudgeted: Newton starts near a minimum
-            budget = left if failed == 0 else min(left, m.newton_after * cap // first)
+            budget = left if failed == 0 else min(left, _fire_budget(
+                m.newton_after, cap, first, fire_drop, newton_drop))
+            energy = self._energy() if failed > 0 else None  # tallied by the last attempt
             self._set(ftol=rung, maxiter=budget)
             try:
                 self._run("relax")
@@ -229,14 +244,21 @@ class LammpsShear:
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
                     or (last and not budget_spent)):
                 break
+            relaxed = self._energy()
             info = self._newton(info, stops, ftol, cap)
             if info["fnorm"] <= ftol:
                 break
+            if failed > 0:  # the first run, unbudgeted, is not compared
+                fire_drop, newton_drop = energy - relaxed, relaxed - self._energy()
             failed += 1
             if not budget_spent or info["fnorm"] <= rung:
                 rung = _next_rung(rung, ftol, info["fnorm"])
         info["stop"] = "; ".join(stops)
         return info
+
+    def _energy(self) -> float:
+        """Energy of the last minimize or evaluation (energy units)."""
+        return float(self._lmp.get_thermo("pe"))
 
     def _scatter(self, positions: np.ndarray) -> None:
         x = np.zeros((self.network.n_nodes, 3))
