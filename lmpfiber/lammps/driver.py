@@ -58,12 +58,12 @@ def _next_rung(rung: float, ftol: float, fnorm: float) -> float:
 
 def _fire_budget(after: int, cap: int, first: int, fire_drop: float, newton_drop: float) -> int:
     """``style``'s iterations before the next Newton attempt of cap ``cap``: newton_after x
-    cap / newton_first while ``style`` pays its way, its last budgeted run lowering the
-    energy by ``fire_drop`` more than the Newton attempt after it did (``newton_drop``), else
+    cap / newton_first while ``style`` pays its way, i.e. its last budgeted run lowered the
+    energy (by ``fire_drop``) more than the Newton attempt after it (``newton_drop``), else
     newton_after. Near gamma_c Newton descends the valley FIRE crawls through and FIRE's grown
     budgets went unused: W = 100 +1, a floppy trial 1.2e-6 below gamma_c, FIRE runs of 13.5k
     and 40.5k iterations (15 s) lowered E by 0.5 % and 1.3 %, the Newton attempts around them
-    by 25-65 %; the trial 71 s against 105 s with this rule."""
+    by 25-65 %; that trial took 69 s CPU against 105 s with this rule (floppy in both)."""
     return after * cap // first if fire_drop > newton_drop else after
 
 
