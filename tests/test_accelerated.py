@@ -117,16 +117,17 @@ def test_newton_ladder_escalates(network):
     assert step.iterations > 30 * len(cut) + newton  # each cut run spent at least 30
 
 
-@pytest.mark.parametrize("fire_drop, newton_drop, expected", [
-    (2e-10, 1e-10, 500 * 540 // 20),  # FIRE lowered E more: the budget grows with the cap
-    (1e-12, 5e-11, 500),    # W = 100 valley: Newton lowers E, a grown budget would go unused
-    (3e-12, 0.0, 500 * 540 // 20),  # Newton made no progress: FIRE gets the grown budget
-    (1e-11, 1e-11, 500),    # a tie goes to Newton
+@pytest.mark.parametrize("fire_drop, newton_drop, noise, expected", [
+    (2e-10, 1e-10, 1e-21, 500 * 540 // 20),  # FIRE lowered E more: the budget grows with the cap
+    (1e-12, 5e-11, 1e-21, 500),  # W = 100 valley: Newton lowers E, a grown budget goes unused
+    (3e-12, 0.0, 1e-21, 500 * 540 // 20),  # Newton made no progress: FIRE gets the grown budget
+    (1e-11, 1e-11, 1e-21, 500 * 540 // 20),  # a tie goes to FIRE
+    (-2e-12, 3e-12, 4e-11, 500 * 540 // 20),  # E = 11.8: both drops in round-off, FIRE's budget
 ])
-def test_fire_budget_grows_only_while_fire_lowers_the_energy_more(fire_drop, newton_drop,
-                                                                 expected):
+def test_fire_budget_stays_low_only_while_newton_out_descends_fire(fire_drop, newton_drop,
+                                                                   noise, expected):
     from lmpfiber.lammps.driver import _fire_budget
-    assert _fire_budget(500, 540, 20, fire_drop, newton_drop) == expected
+    assert _fire_budget(500, 540, 20, fire_drop, newton_drop, noise) == expected
 
 
 def test_newton_ladder_budgets_every_rung(network):

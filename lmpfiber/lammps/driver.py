@@ -56,15 +56,20 @@ def _next_rung(rung: float, ftol: float, fnorm: float) -> float:
             return rung
 
 
-def _fire_budget(after: int, cap: int, first: int, fire_drop: float, newton_drop: float) -> int:
-    """``style``'s iterations before the next Newton attempt of cap ``cap``: newton_after x
-    cap / newton_first while ``style`` pays its way, i.e. its last budgeted run lowered the
-    energy (by ``fire_drop``) more than the Newton attempt after it (``newton_drop``), else
-    newton_after. Near gamma_c Newton descends the valley FIRE crawls through and FIRE's grown
-    budgets went unused: W = 100 +1, a floppy trial 1.2e-6 below gamma_c, FIRE runs of 13.5k
-    and 40.5k iterations (15 s) lowered E by 0.5 % and 1.3 %, the Newton attempts around them
-    by 25-65 %; that trial took 69 s CPU against 105 s with this rule (floppy in both)."""
-    return after * cap // first if fire_drop > newton_drop else after
+def _fire_budget(after: int, cap: int, first: int, fire_drop: float, newton_drop: float,
+                 noise: float) -> int:
+    """``style``'s iterations before the next Newton attempt of cap ``cap``: newton_after while
+    Newton out-descends ``style``, i.e. the last attempt lowered the energy (by
+    ``newton_drop``) more than ``style``'s budgeted run before it (``fire_drop``) and more
+    than the energy's round-off ``noise``; else newton_after x cap / newton_first.
+    Near gamma_c Newton descends the valley FIRE crawls through and FIRE's grown budgets went
+    unused: W = 100 +1, a floppy trial 1.2e-6 below gamma_c, FIRE runs of 13.5k and 40.5k
+    iterations (15 s) lowered E by 0.5 % and 1.3 %, the Newton attempts around them by
+    25-65 %; that trial took 69 s CPU against 105 s with this rule (floppy in both). Where
+    neither drop is above round-off FIRE keeps the grown budget: W = 100 -1, a sweep state at
+    E = 11.8 whose 2000-iteration Newton attempts (25 s each) left the force at 1.5e-8 while
+    FIRE, given 500 iterations, lowered it by 8 % (7.97e-12 -> 7.37e-12; ftol 3.2e-12)."""
+    return after if newton_drop > max(fire_drop, noise) else after * cap // first
 
 
 def parse_minimize_log(text: str) -> dict:
@@ -206,9 +211,10 @@ class LammpsShear:
         towards a rung (newton_ftol first, then tighter by decades, ending at ``ftol``) and
         Newton tries to finish from there. Each failed attempt triples the next one's
         iteration cap (newton_first, ... up to newton_maxiter), and after the first attempt
-        ``style`` runs at most newton_after iterations between attempts, newton_after x cap /
-        newton_first while it lowers the energy more than Newton (:func:`_fire_budget`), so a
-        stalled ``style`` hands back to Newton; once ``style`` or Newton has reached the
+        ``style`` runs at most newton_after x cap / newton_first iterations between attempts,
+        newton_after while Newton lowers the energy more than it, beyond round-off
+        (:func:`_fire_budget`), so a stalled ``style`` hands back to Newton; once ``style`` or
+        Newton has reached the
         rung it tightens past every rung the state already meets (:func:`_next_rung`). The
         first run reaches newton_ftol whatever it costs: Newton steps from far above a
         minimum can land in another basin. A failed attempt is not wasted: near gamma_c it
@@ -222,13 +228,14 @@ class LammpsShear:
         first = min(m.newton_first, m.newton_maxiter)
         failed = 0
         fire_drop, newton_drop = 1.0, 0.0  # energy drops of the last style run and attempt
+        noise = 0.0  # their round-off: n_bonds eps |E| bounds the error of a sum of bond energies
         while True:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
             cap = min(first * 3 ** failed, m.newton_maxiter)
             # the first run reaches newton_ftol unbudgeted: Newton starts near a minimum
             budget = left if failed == 0 else min(left, _fire_budget(
-                m.newton_after, cap, first, fire_drop, newton_drop))
+                m.newton_after, cap, first, fire_drop, newton_drop, noise))
             energy = self._energy() if failed > 0 else None  # tallied by the last attempt
             self._set(ftol=rung, maxiter=budget)
             try:
@@ -250,6 +257,7 @@ class LammpsShear:
                 break
             if failed > 0:  # the first run, unbudgeted, is not compared
                 fire_drop, newton_drop = energy - relaxed, relaxed - self._energy()
+                noise = self.network.n_bonds * np.finfo(float).eps * abs(relaxed)
             failed += 1
             if not budget_spent or info["fnorm"] <= rung:
                 rung = _next_rung(rung, ftol, info["fnorm"])
