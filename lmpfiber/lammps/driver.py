@@ -65,7 +65,8 @@ def _fire_budget(after: int, cap: int, first: int, fire_drop: float, newton_drop
     Near gamma_c Newton descends the valley FIRE crawls through and FIRE's grown budgets went
     unused: W = 100 +1, a floppy trial 1.2e-6 below gamma_c, FIRE runs of 13.5k and 40.5k
     iterations (15 s) lowered E by 0.5 % and 1.3 %, the Newton attempts around them by
-    25-65 %; that trial took 69 s CPU against 105 s with this rule (floppy in both). Where
+    25-65 %; with this rule its FIRE time is 0.7 s against 15.7 s, its Newton iterations
+    about the same (5387 against 5536; floppy in both). Where
     neither drop is above round-off FIRE keeps the grown budget: W = 100 -1, a sweep state at
     E = 11.8 whose 2000-iteration Newton attempts (25 s each) left the force at 1.5e-8 while
     FIRE, given 500 iterations, lowered it by 8 % (7.97e-12 -> 7.37e-12; ftol 3.2e-12)."""
