@@ -66,10 +66,10 @@ def _fire_budget(after: int, cap: int, first: int, fire_drop: float, newton_drop
     unused: W = 100 +1, a floppy trial 1.2e-6 below gamma_c, FIRE runs of 13.5k and 40.5k
     iterations (15 s) lowered E by 0.5 % and 1.3 %, the Newton attempts around them by
     25-65 %; with this rule its FIRE time is 0.7 s against 15.7 s, its Newton iterations
-    about the same (5387 against 5536; floppy in both). Where
-    neither drop is above round-off FIRE keeps the grown budget: W = 100 -1, a sweep state at
-    E = 11.8 whose 2000-iteration Newton attempts (25 s each) left the force at 1.5e-8 while
-    FIRE, given 500 iterations, lowered it by 8 % (7.97e-12 -> 7.37e-12; ftol 3.2e-12)."""
+    about the same (5387 against 5536; floppy in both). Where neither drop is above
+    round-off FIRE keeps the grown budget: W = 100 -1, a sweep state at E = 11.8 whose
+    2000-iteration Newton attempts (25 s each) left the force at 1.5e-8 while FIRE, given 500
+    iterations, lowered it by 8 % (7.97e-12 -> 7.37e-12; ftol 3.2e-12)."""
     return after if newton_drop > max(fire_drop, noise) else after * cap // first
 
 
@@ -215,13 +215,12 @@ class LammpsShear:
         ``style`` runs at most newton_after x cap / newton_first iterations between attempts,
         newton_after while Newton lowers the energy more than it, beyond round-off
         (:func:`_fire_budget`), so a stalled ``style`` hands back to Newton; once ``style`` or
-        Newton has reached the
-        rung it tightens past every rung the state already meets (:func:`_next_rung`). The
-        first run reaches newton_ftol whatever it costs: Newton steps from far above a
-        minimum can land in another basin. A failed attempt is not wasted: near gamma_c it
-        moves the state along the flat valley that ``style`` crawls through. Ends when the
-        force 2-norm is <= ftol, maxiter iterations are spent, or ``style`` stops at the last
-        rung for another reason than its iteration budget."""
+        Newton has reached the rung it tightens past every rung the state already meets
+        (:func:`_next_rung`). The first run reaches newton_ftol whatever it costs: Newton
+        steps from far above a minimum can land in another basin. A failed attempt is not
+        wasted: near gamma_c it moves the state along the flat valley that ``style`` crawls
+        through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent, or
+        ``style`` stops at the last rung for another reason than its iteration budget."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}

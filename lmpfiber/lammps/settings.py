@@ -50,9 +50,10 @@ class Minimizer:
     newton_after    ``style`` iterations between Newton attempts, at every rung after the
                     first attempt: a stalled ``style`` hands back to Newton instead of running
                     to maxiter. The budget grows with the attempt cap (newton_after x cap /
-                    newton_first: 1.5k, 4.5k, 13.5k, 40.5k, 50k) only while ``style``'s last
-                    budgeted run lowered the energy more than the Newton attempt after it
-                    (near gamma_c Newton descends the valley and grown budgets went unused).
+                    newton_first: 1.5k, 4.5k, 13.5k, 40.5k, 50k) unless the last Newton
+                    attempt lowered the energy more than the budgeted ``style`` run before it,
+                    beyond round-off (near gamma_c Newton descends the valley and grown
+                    budgets went unused).
                     500: the four dearest trials of a W = 100 direction 1.9x faster than with
                     2000 (200, 1000 and 8000 slower), W = 20-50 samples as fast;
                     ``benchmarks/results/near_critical.md``, sessions 9-11. The first
