@@ -229,6 +229,7 @@ class LammpsShear:
         failed = 0
         fire_drop, newton_drop = 1.0, 0.0  # energy drops of the last style run and attempt
         noise = 0.0  # their round-off: n_bonds eps |E| bounds the error of a sum of bond energies
+        energy = None  # E before this style run, after the last attempt (none before the first)
         while True:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
@@ -236,7 +237,6 @@ class LammpsShear:
             # the first run reaches newton_ftol unbudgeted: Newton starts near a minimum
             budget = left if failed == 0 else min(left, _fire_budget(
                 m.newton_after, cap, first, fire_drop, newton_drop, noise))
-            energy = self._energy() if failed > 0 else None  # tallied by the last attempt
             self._set(ftol=rung, maxiter=budget)
             try:
                 self._run("relax")
@@ -255,9 +255,11 @@ class LammpsShear:
             info = self._newton(info, stops, ftol, cap)
             if info["fnorm"] <= ftol:
                 break
-            if failed > 0:  # the first run, unbudgeted, is not compared
-                fire_drop, newton_drop = energy - relaxed, relaxed - self._energy()
+            attempted = self._energy()
+            if energy is not None:  # the first run, unbudgeted, is not compared
+                fire_drop, newton_drop = energy - relaxed, relaxed - attempted
                 noise = self.network.n_bonds * np.finfo(float).eps * abs(relaxed)
+            energy = attempted
             failed += 1
             if not budget_spent or info["fnorm"] <= rung:
                 rung = _next_rung(rung, ftol, info["fnorm"])
