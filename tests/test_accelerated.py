@@ -97,7 +97,8 @@ def test_loosened_relaxation_restores_ftol(network, polish):
 def test_newton_ladder_escalates(network):
     """Each failed Newton attempt triples the next one's iteration cap (up to newton_maxiter);
     FIRE's budget after it is newton_after, or newton_after x cap / newton_first
-    (:func:`_fire_budget`); the first FIRE run has none."""
+    (:func:`_fire_budget`); the first FIRE run has none. (A FIRE run that reaches its rung
+    within newton_after is followed by the next rung instead of an attempt.)"""
     def relaxed(**kwargs):
         with LammpsShear(network, minimizer=Minimizer(polish="newton", **kwargs)) as sim:
             sim.relax()
@@ -112,9 +113,30 @@ def test_newton_ladder_escalates(network):
     fire = [run for run in runs if run.startswith("fire")]
     assert step.converged and runs[0] == "fire to 0.0001: force tolerance"  # unbudgeted
     cut = [k for k, run in enumerate(fire) if run.endswith("max iterations")]
-    assert len(cut) >= 2 and cut == list(range(1, len(cut) + 1))
+    assert len(cut) >= 2 and cut[:2] == [1, 2]  # the runs after the first attempts
     newton = sum(int(k) for k in re.findall(r"newton \((\d+) it\)", step.stop))
     assert step.iterations > 30 * len(cut) + newton  # each cut run spent at least 30
+
+
+def test_newton_ladder_leaves_a_fast_fire_alone(network):
+    """After a failed Newton attempt, a FIRE run that reaches its rung in fewer than
+    newton_after iterations goes on to the next rung without another attempt; with
+    newton_after = 1 every rung is followed by one."""
+    def runs(newton_after):
+        with LammpsShear(network, minimizer=Minimizer(
+                polish="newton", newton_ftol=1e-5, newton_first=1, newton_maxiter=9,
+                newton_after=newton_after)) as sim:
+            sim.relax()
+            step = sim.step_to(0.3)
+        assert step.converged and step.fnorm <= 1e-12
+        return step.stop.split("; ")
+
+    fast = runs(10 ** 6)
+    assert fast[0] == "fire to 1e-05: force tolerance" and fast[1].startswith("newton (1 it)")
+    assert len(fast) > 3 and all(r.startswith("fire to") and r.endswith("force tolerance")
+                                 for r in fast[2:])
+    slow = runs(1)
+    assert sum(r.startswith("newton") for r in slow) >= 3
 
 
 @pytest.mark.parametrize("fire_drop, newton_drop, noise, expected", [

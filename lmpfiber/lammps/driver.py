@@ -216,8 +216,12 @@ class LammpsShear:
         newton_after while Newton lowers the energy more than it, beyond round-off
         (:func:`_fire_budget`), so a stalled ``style`` hands back to Newton; once ``style`` or
         Newton has reached the rung it tightens past every rung the state already meets
-        (:func:`_next_rung`). The first run reaches newton_ftol whatever it costs: Newton
-        steps from far above a minimum can land in another basin. A failed attempt is not
+        (:func:`_next_rung`). After the first attempt, a ``style`` run that reaches its rung
+        in fewer than newton_after iterations is followed by the next rung, not by an
+        attempt: W = 100 -1, sweep states near gamma_c whose attempts of 60-540 iterations
+        (10 s) raised the force that FIRE then took down a decade per 10-70 iterations.
+        The first run reaches newton_ftol whatever it costs: Newton steps from far above a
+        minimum can land in another basin. A failed attempt is not
         wasted: near gamma_c it moves the state along the flat valley that ``style`` crawls
         through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent, or
         ``style`` stops at the last rung for another reason than its iteration budget."""
@@ -244,6 +248,7 @@ class LammpsShear:
                 self._set(ftol=ftol, maxiter=m.maxiter)
             more = self._minimize_summary()
             stops.append(f"{m.style} to {rung:g}: {more['stop']}")
+            ran = more["iterations"]
             more["iterations"] += info["iterations"]
             more["evaluations"] += info["evaluations"]
             info = more
@@ -251,6 +256,9 @@ class LammpsShear:
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
                     or (last and not budget_spent)):
                 break
+            if failed > 0 and not budget_spent and ran < m.newton_after:
+                rung = _next_rung(rung, ftol, info["fnorm"])  # style is fast: no attempt
+                continue
             relaxed = self._energy()
             info = self._newton(info, stops, ftol, cap)
             if info["fnorm"] <= ftol:
