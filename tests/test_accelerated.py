@@ -119,24 +119,29 @@ def test_newton_ladder_escalates(network):
 
 
 def test_newton_ladder_leaves_a_fast_fire_alone(network):
-    """After a failed Newton attempt, a FIRE run that reaches its rung in fewer than
-    newton_after iterations goes on to the next rung without another attempt; with
-    newton_after = 1 every rung is followed by one."""
-    def runs(newton_after):
+    """Once a Newton attempt lowered the energy by less than _NEWTON_GAIN of it, a FIRE run
+    that reaches its rung in fewer than newton_after iterations goes on to the next rung
+    without another attempt; while the attempts gain more (from far above the minimum),
+    every rung FIRE reaches gets one; with newton_after = 1 no FIRE run is fast."""
+    def runs(newton_ftol, newton_after):
         with LammpsShear(network, minimizer=Minimizer(
-                polish="newton", newton_ftol=1e-5, newton_first=1, newton_maxiter=9,
+                polish="newton", newton_ftol=newton_ftol, newton_first=1, newton_maxiter=9,
                 newton_after=newton_after)) as sim:
             sim.relax()
             step = sim.step_to(0.3)
         assert step.converged and step.fnorm <= 1e-12
         return step.stop.split("; ")
 
-    fast = runs(10 ** 6)
-    assert fast[0] == "fire to 1e-05: force tolerance" and fast[1].startswith("newton (1 it)")
-    assert len(fast) > 3 and all(r.startswith("fire to") and r.endswith("force tolerance")
-                                 for r in fast[2:])
-    slow = runs(1)
-    assert sum(r.startswith("newton") for r in slow) >= 3
+    def attempts(stop):
+        return [k for k, run in enumerate(stop) if run.startswith("newton")]
+
+    near = runs(1e-5, 10 ** 6)
+    assert near[0] == "fire to 1e-05: force tolerance" and attempts(near) == [1]
+    assert len(near) > 3 and all(r.endswith("force tolerance") for r in near[2:])
+    far = runs(1e-2, 10 ** 6)
+    assert attempts(far)[:2] == [1, 3] and len(far) > attempts(far)[-1] + 2
+    assert all(r.startswith("fire") for r in far[attempts(far)[-1] + 1:])
+    assert len(attempts(runs(1e-5, 1))) >= 3
 
 
 @pytest.mark.parametrize("fire_drop, newton_drop, noise, expected", [

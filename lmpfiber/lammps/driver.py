@@ -43,6 +43,12 @@ class LammpsState:
     positions: np.ndarray
 
 
+#: A Newton attempt that lowers the energy by less than this fraction of it has stalled: until
+#: the next attempt, a ``style`` run that reaches its rung in fewer than newton_after iterations
+#: is followed by the next rung, not by an attempt.
+_NEWTON_GAIN = 1e-3
+
+
 def _next_rung(rung: float, ftol: float, fnorm: float) -> float:
     """The Newton ladder's next rung once ``rung`` is reached: 10x tighter, and on past every
     rung the state's force 2-norm ``fnorm`` already meets (exactly ``ftol`` at the end). A
@@ -216,10 +222,14 @@ class LammpsShear:
         newton_after while Newton lowers the energy more than it, beyond round-off
         (:func:`_fire_budget`), so a stalled ``style`` hands back to Newton; once ``style`` or
         Newton has reached the rung it tightens past every rung the state already meets
-        (:func:`_next_rung`). After the first attempt, a ``style`` run that reaches its rung
-        in fewer than newton_after iterations is followed by the next rung, not by an
-        attempt: W = 100 -1, sweep states near gamma_c whose attempts of 60-540 iterations
-        (10 s) raised the force that FIRE then took down a decade per 10-70 iterations.
+        (:func:`_next_rung`). After an attempt that lowered the energy by less than
+        ``_NEWTON_GAIN`` x E, a ``style`` run that reaches its rung in fewer than newton_after
+        iterations is followed by the next rung, not by an attempt: W = 100 -1, sweep states
+        near gamma_c whose attempts of 60-540 iterations (10 s) left E equal to 5 digits and
+        raised the force that FIRE then took down a decade per 10-70 iterations. (Without the
+        energy condition, near-threshold trials stopped on plateaus that the attempts drain:
+        W = 20, a trial 2e-8 above gamma_c at sigma 1.5e-9 and E 8e-15 instead of 1.6e-10 and
+        1e-16, as plain FIRE; gamma_c 1.8e-7 low.)
         The first run reaches newton_ftol whatever it costs: Newton steps from far above a
         minimum can land in another basin. A failed attempt is not
         wasted: near gamma_c it moves the state along the flat valley that ``style`` crawls
@@ -234,6 +244,7 @@ class LammpsShear:
         fire_drop, newton_drop = 1.0, 0.0  # energy drops of the last style run and attempt
         noise = 0.0  # their round-off: n_bonds eps |E| bounds the error of a sum of bond energies
         energy = None  # E before this style run, after the last attempt (none before the first)
+        stalled = False  # did the last attempt lower E by less than _NEWTON_GAIN x E?
         while True:
             last = rung <= ftol
             left = m.maxiter - info["iterations"]
@@ -256,7 +267,7 @@ class LammpsShear:
             if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
                     or (last and not budget_spent)):
                 break
-            if failed > 0 and not budget_spent and ran < m.newton_after:
+            if stalled and not budget_spent and ran < m.newton_after:
                 rung = _next_rung(rung, ftol, info["fnorm"])  # style is fast: no attempt
                 continue
             relaxed = self._energy()
@@ -264,6 +275,7 @@ class LammpsShear:
             if info["fnorm"] <= ftol:
                 break
             attempted = self._energy()
+            stalled = relaxed - attempted < _NEWTON_GAIN * abs(relaxed)
             if energy is not None:  # the first run, unbudgeted, is not compared
                 fire_drop, newton_drop = energy - relaxed, relaxed - attempted
                 noise = self.network.n_bonds * np.finfo(float).eps * abs(relaxed)

@@ -57,11 +57,11 @@ class Minimizer:
                     500: the four dearest trials of a W = 100 direction 1.9x faster than with
                     2000 (200, 1000 and 8000 slower), W = 20-50 samples as fast;
                     ``benchmarks/results/near_critical.md``, sessions 9-11. The first
-                    ``style`` run reaches newton_ftol unbudgeted. After the first attempt,
-                    a ``style`` run that reaches its rung in fewer than newton_after
-                    iterations is followed by the next rung, not by an attempt (Newton is
-                    for where ``style`` is slow: near gamma_c, attempts on states that FIRE
-                    converges in a few hundred iterations ran to their caps)
+                    ``style`` run reaches newton_ftol unbudgeted. After an attempt that
+                    lowered the energy by less than 1e-3 of it, a ``style`` run that
+                    reaches its rung in fewer than newton_after iterations is followed by
+                    the next rung, not by an attempt (near gamma_c, attempts on states that
+                    FIRE converges in a few hundred iterations ran to their caps)
     """
 
     style: str = "fire"
