@@ -97,8 +97,8 @@ def test_loosened_relaxation_restores_ftol(network, polish):
 def test_newton_ladder_escalates(network):
     """Each failed Newton attempt triples the next one's iteration cap (up to newton_maxiter);
     FIRE's budget after it is newton_after, or newton_after x cap / newton_first
-    (:func:`_fire_budget`); the first FIRE run has none. (A FIRE run that reaches its rung
-    within newton_after is followed by the next rung instead of an attempt.)"""
+    (:func:`_fire_budget`); the first FIRE run has none. (Once an attempt has stalled, a FIRE
+    run that reaches its rung within newton_after goes on to the next rung instead.)"""
     def relaxed(**kwargs):
         with LammpsShear(network, minimizer=Minimizer(polish="newton", **kwargs)) as sim:
             sim.relax()

@@ -229,12 +229,12 @@ class LammpsShear:
         raised the force that FIRE then took down a decade per 10-70 iterations. (Without the
         energy condition, near-threshold trials stopped on plateaus that the attempts drain:
         W = 20, a trial 2e-8 above gamma_c at sigma 1.5e-9 and E 8e-15 instead of 1.6e-10 and
-        1e-16, as plain FIRE; gamma_c 1.8e-7 low.)
-        The first run reaches newton_ftol whatever it costs: Newton steps from far above a
-        minimum can land in another basin. A failed attempt is not
-        wasted: near gamma_c it moves the state along the flat valley that ``style`` crawls
-        through. Ends when the force 2-norm is <= ftol, maxiter iterations are spent, or
-        ``style`` stops at the last rung for another reason than its iteration budget."""
+        1e-16, as plain FIRE; gamma_c 1.8e-7 low.) The first run reaches newton_ftol whatever
+        it costs: Newton steps from far above a minimum can land in another basin. A failed
+        attempt is not wasted: near gamma_c it moves the state along the flat valley that
+        ``style`` crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations
+        are spent, or ``style`` stops at the last rung for another reason than its iteration
+        budget."""
         m = self.minimizer
         stops: list[str] = []
         info = {"iterations": 0, "evaluations": 0}
