@@ -327,7 +327,7 @@ class LammpsShear:
         p = np.array(self._lmp.numpy.extract_compute("lmpf_p", lmp.LMP_STYLE_GLOBAL,
                                                      lmp.LMP_TYPE_VECTOR), dtype=float)
         f = np.ctypeslib.as_array(self._lmp.gather_atoms("f", 1, 3)).reshape(-1, 3)
-        return (float(self._lmp.get_thermo("pe")), stress_from_pressure(p),
+        return (self._energy(), stress_from_pressure(p),
                 f[:, : self.network.dim].copy())
 
     def positions(self) -> np.ndarray:
