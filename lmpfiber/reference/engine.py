@@ -28,6 +28,7 @@ from ..shear import StepResult, check_loosen
 from ..bending import bending_triplets
 from .bending import (bending_energy, bending_gradient, bending_hessian, bending_stress,
                       deflections)
+from .chains import reduce_chains
 from .energy import (ROUND_OFF_ALLOWANCE, HessianPattern, bond_geometry, energy_and_gradient,
                      energy_change, hessian_blocks, stress)
 
@@ -35,6 +36,9 @@ from .energy import (ROUND_OFF_ALLOWANCE, HessianPattern, bond_geometry, energy_
 _RADIUS_MIN, _RADIUS_MAX = 1e-14, 10.0
 #: Shift (More-Sorensen) iterations per trust-region step.
 _SHIFT_ITERATIONS = 10
+#: :func:`polish_bonds` reduces chains to ropes above this rms bond strain, and leaves explicit
+#: the chains whose end-to-end distance is within ``_ROPE_STRAIGHT`` of their contour.
+_ROPE_STRAIN, _ROPE_STRAIGHT = 1e-3, 1e-2
 #: Shift floor, in units of the stiffest bond mu / l0_min; regularizes the floppy modes.
 _SHIFT_FLOOR = 1e-12
 #: Step halvings of the negative-curvature search.
@@ -206,17 +210,42 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
     """:func:`newton_polish` of a central-force network at fixed ``box`` from ``positions``
     (N, dim) until the 2-norm of the global force vector is below ``ftol`` (force units, the
     LAMMPS ``minimize`` criterion); returns (positions (N, dim), iterations, evaluations, stop).
-    Used by the LAMMPS engine (``Minimizer(polish="newton")``) on positions gathered from it."""
+    Used by the LAMMPS engine (``Minimizer(polish="newton")``) on positions gathered from it.
+
+    A state strained well past rigidity (rms bond strain sqrt(2 E / (mu sum l0)) above
+    ``_ROPE_STRAIN``) is polished with its chains of 2-coordinated nodes reduced to ropes
+    (:mod:`.chains`, those near their contour left explicit), then the chains' inner nodes
+    are put back at their minima: W = 100, a sweep state (-1, gamma = -0.5595, rms strain
+    0.04) that FIRE and the full-network Newton drained for 326 s (533k iterations) through
+    chains about to buckle took 5 iterations (0.2 s) from force 1e-9. Near gamma_c the found
+    state depends on the path, and there the reduction changes it: with ropes at every state
+    the W = 50 -1 bisection ended on another floppy state at one trial (rigid for plain FIRE
+    and the full-network ladder) and gamma_c moved by 6.4e-6 relative; so states nearer
+    rigidity, all floppy ones among them, are polished on the full network
+    (``benchmarks/results/near_critical.md``, session 13)."""
     check_range("ftol", float(ftol), 0.0, lo_open=True)
     maxiter = check_integer("maxiter", maxiter, 1)
-    fun, hess, change = objective(network, box, mu)
-    l0_min = float(network.rest_lengths.min(initial=np.inf))
+    x0 = np.asarray(positions, dtype=float)
+    l0 = network.rest_lengths
+    options = dict(dim=network.dim, gtol=float(ftol), maxiter=maxiter,
+                   shift_floor=_SHIFT_FLOOR * mu / float(l0.min(initial=np.inf)),
+                   radius=0.1 * float(l0.min(initial=np.inf)), order_norm=2)
+    full = objective(network, box, mu)
+    strained = full[0](x0.ravel())[0] > 0.5 * mu * _ROPE_STRAIN ** 2 * float(l0.sum())
     with threadpool_limits(limits=1, user_api="blas"):
-        x, iterations, evaluations, stop = newton_polish(
-            np.asarray(positions, dtype=float).ravel(), fun, hess, change, dim=network.dim,
-            gtol=float(ftol), maxiter=maxiter, shift_floor=_SHIFT_FLOOR * mu / l0_min,
-            radius=0.1 * l0_min, order_norm=2)
-    return x.reshape(network.n_nodes, network.dim), iterations, evaluations, stop
+        if strained:
+            reduced = reduce_chains(network, x0, box, straight=_ROPE_STRAIGHT)
+            x, iterations, evaluations, stop = newton_polish(reduced.x, *reduced.objective(mu),
+                                                             **options)
+            try:
+                return reduced.expand(x), iterations, evaluations + 1, stop
+            except ValueError as folded:  # a slack chain of unequal bonds too short for a rope
+                stop = f"{folded}: on the full network, "
+        else:
+            iterations, evaluations, stop = 0, 0, ""
+        x, more, evals, last = newton_polish(x0.ravel(), *full, **options)
+    return (x.reshape(network.n_nodes, network.dim), iterations + more, evaluations + evals + 1,
+            stop + last)
 
 
 def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
