@@ -51,6 +51,27 @@ def test_newton_agrees_with_fire_on_gamma_c_and_sigma(network):
     assert any("newton" in r["stop"] for r in newton_rows)
 
 
+def test_newton_on_ropes_agrees_with_fire_far_past_gamma_c(network, monkeypatch):
+    """Far past gamma_c (rms bond strain above 1e-3) the Newton attempts run with the chains of
+    2-coordinated nodes as ropes; LAMMPS's re-evaluation of the full network is converged, and
+    on the same strain path its stress is plain FIRE's."""
+    import lmpfiber.reference.engine as engine
+    reduced = []
+    reduce_chains = engine.reduce_chains
+    monkeypatch.setattr(engine, "reduce_chains",
+                        lambda *a, **k: reduced.append(1) or reduce_chains(*a, **k))
+    path = np.arange(0.25, 0.81, 0.05)
+    states = {}
+    for polish in (None, "newton"):
+        with LammpsShear(network, minimizer=Minimizer(ftol=1e-12, polish=polish)) as sim:
+            states[polish] = [sim.step_to(g) for g in path]
+    assert len(reduced) >= len(path)
+    for fire, newton in zip(states[None], states["newton"]):
+        assert newton.converged and newton.fnorm <= 1e-12
+        assert fire.sigma("xy") > 1e-3
+        assert newton.sigma("xy") == pytest.approx(fire.sigma("xy"), rel=1e-8)
+
+
 def test_settled_rigidity_agrees_with_converged_trials(network):
     fire = Minimizer(style="fire", ftol=1e-12, polish=None)
     full, full_rows = _critical(network, fire)
