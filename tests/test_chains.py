@@ -87,7 +87,8 @@ def test_expanded_state_has_the_reduced_energy_force_and_stress(dim):
     _, length = red.geometry(x)
     taut = red.rope & (length > red.rest_lengths)
     assert taut.sum() >= 3 and (red.rope & ~taut).sum() >= 3  # ropes of both kinds
-    full = red.expand(x)
+    full, unlaid = red.expand(x)
+    assert unlaid == 0
     np.testing.assert_array_equal(full[red.topology.kept].ravel(), x)
     # inner nodes within half a period of where they were
     moved = full[red.topology.inner] - net.positions[red.topology.inner]
@@ -144,9 +145,10 @@ def test_polish_bonds_reaches_a_full_network_minimum(dim):
     assert e < energy(net.positions, net.box, net.bonds, net.rest_lengths, MU)
 
 
-def test_chain_folded_below_its_reach_falls_back_to_the_full_network():
+def test_chain_folded_below_its_reach_is_finished_on_the_full_network():
     """A chain of rest lengths 1 and 0.2 cannot span 0.3 with both bonds at rest (its reach
-    starts at 0.8): the rope model is not exact there, and the polish runs on all nodes."""
+    starts at 0.8): the rope model is not exact there; the expansion leaves its inner node
+    where it was, and the polish goes on over all nodes from there."""
     pos = np.array([[0.0, 0.0], [0.3, 0.0], [0.9, 0.5], [0.0, 1.0], [0.3, 1.0], [0.15, 0.6]])
     bonds = np.array([[0, 2], [2, 1], [0, 3], [1, 4], [3, 4], [0, 5], [1, 5], [3, 5], [4, 5]])
     rest = np.linalg.norm(pos[bonds[:, 1]] - pos[bonds[:, 0]], axis=1)
@@ -155,11 +157,31 @@ def test_chain_folded_below_its_reach_falls_back_to_the_full_network():
     top = ChainTopology.of(net)
     assert len(top.ends) == 1 and top.inner.tolist() == [2]
     red = reduce_chains(net, pos, net.box)
-    with pytest.raises(ValueError, match="cannot be laid out"):
-        red.expand(red.x)
-    x, _, _, stop = polish_bonds(net, pos, net.box, ftol=1e-12, maxiter=500)
-    assert stop.startswith("a slack chain") and stop.endswith("force 2-norm < gtol")
+    full, unlaid = red.expand(red.x)
+    assert unlaid == 1
+    np.testing.assert_array_equal(full, pos)
+    x, iterations, _, stop = polish_bonds(net, pos, net.box, ftol=1e-12, maxiter=500)
+    assert stop.startswith("ropes (") and "1 chains not laid out" in stop
+    assert stop.endswith("then force 2-norm < gtol") and iterations <= 500
     assert np.linalg.norm(energy_and_gradient(x, net.box, net.bonds, net.rest_lengths)[1]) < 1e-12
+    # the two runs share one iteration cap
+    assert polish_bonds(net, pos, net.box, ftol=1e-30, maxiter=7)[1] == 7
+
+
+def test_expansion_round_off_does_not_grow_with_the_number_of_chains():
+    """Inner nodes are placed from sums within their own chain: W = 100, sheared and
+    perturbed, their forces stay at the round-off of one chain (a running sum over all 1878
+    chains gave 2.9e-12, above the default ftol 3.2e-12 with the junctions' share)."""
+    from lmpfiber.generators import triangular
+    net = triangular(W=100, z=3.3, seed=1)
+    box = net.box.with_shear_tilt(0.3 * net.box.lengths[1])
+    pos = np.linalg.solve(net.box.matrix, net.positions.T).T @ box.matrix.T
+    red = reduce_chains(net, pos, box)
+    x = red.x + 0.02 * np.random.default_rng(0).standard_normal(red.x.size)
+    full, unlaid = red.expand(x)
+    assert unlaid == 0 and len(red.topology.ends) > 1000
+    g = energy_and_gradient(full, box, net.bonds, net.rest_lengths)[1]
+    assert np.linalg.norm(g[red.topology.inner]) < 5e-13
 
 
 def test_near_straight_chains_stay_explicit():
@@ -180,7 +202,8 @@ def test_near_straight_chains_stay_explicit():
     assert np.all(np.abs(kept_length / red.rest_lengths - 1.0)[red.rope] >= cut)
     x = red.x + 0.01 * np.random.default_rng(2).standard_normal(red.x.size)
     e, g = red.objective(MU)[0](x)
-    e_full, g_full = energy_and_gradient(red.expand(x), net.box, net.bonds, net.rest_lengths, MU)
+    e_full, g_full = energy_and_gradient(red.expand(x)[0], net.box, net.bonds, net.rest_lengths,
+                                         MU)
     np.testing.assert_allclose(e_full, e, rtol=1e-12)
     np.testing.assert_allclose(g_full[top.kept].ravel(), g, rtol=0, atol=1e-12)
     np.testing.assert_allclose(g_full[top.inner], 0.0, atol=1e-12)

@@ -214,50 +214,50 @@ class ChainReduction:
 
         return fun, hess, change
 
-    def expand(self, x: np.ndarray) -> np.ndarray:
-        """Full positions (N, dim) from reduced flat positions ``x``: kept nodes at ``x``,
-        each chain's inner nodes at its minimum (collinear at equal tension if taut, every
-        bond at its rest length along a circular-like arc if slack, in the plane of the
-        chain's present bend), each within half a box period of where it was reduced.
-        Raises ValueError where a slack chain cannot reach its end-to-end distance with
-        every bond at rest (d < 2 max l0 - L)."""
+    def expand(self, x: np.ndarray) -> tuple[np.ndarray, int]:
+        """Full positions (N, dim) from reduced flat positions ``x``, and the number of chains
+        not laid out: kept nodes at ``x``, each chain's inner nodes at its minimum (collinear
+        at equal tension if taut, every bond at its rest length along an arc if slack, in the
+        plane of the chain's present bend), each within half a box period of where it was
+        reduced. A slack chain whose arc has no solution (below its reach d >= 2 max l0 - L,
+        or unequal bonds near it) keeps its inner nodes where they were."""
         top, net = self.topology, self.network
         dim = net.dim
         out = self.positions.copy()
         out[top.kept] = x.reshape(-1, dim)
         if len(top.ends) == 0:
-            return out
+            return out, 0
         r, length = self.geometry(x)
         ropes = np.flatnonzero(self.rope)
         r, d, total = r[ropes], length[ropes], self.rest_lengths[ropes]
         l0 = net.rest_lengths[top.chain_bonds]
         counts = np.diff(top.starts)
         chain_of = np.repeat(np.arange(len(counts)), counts)
-        before = np.cumsum(l0) - np.repeat(np.cumsum(l0)[top.starts[:-1]] - l0[top.starts[:-1]],
-                                           counts) - l0  # rest length before each bond
-        u = r / d[:, None]
+        before = _chain_cumsum(l0, top.starts) - l0  # rest length before each bond
+        u = r / np.where(d > 0, d, 1.0)[:, None]
         # bond directions: along u if taut; at angle phi = theta (c - c0) from u in the plane
         # (u, v) if slack, with c = 1 - 2 (arc length at the bond's middle) / L
         slack = d < total
-        phi = np.zeros(len(l0))
+        phi, laid = np.zeros(len(l0)), np.ones(len(d), dtype=bool)
         if slack.any():
             c = 1.0 - 2.0 * (before + 0.5 * l0) / total[chain_of]
-            phi = _arc_angles(l0, c, d, total, slack, chain_of, top.starts)
+            phi, laid = _arc_angles(l0, c, d, total, slack, chain_of, top.starts)
         v = self._bend_planes(u, chain_of)
         cos, sin = np.cos(phi)[:, None], np.sin(phi)[:, None]
         stretch = np.where(slack, 1.0, d / total)[chain_of]
         seg = (stretch * l0)[:, None] * (cos * u[chain_of] + sin * v[chain_of])
         # node after each bond: the chain start plus the segments so far (the last is the end)
+        # (summed within each chain: a running sum over all chains grows with their number,
+        # W = 100: inner-node force 2-norm 2.9e-12 from its round-off against 2.5e-13)
         start = out[top.ends[:, 0]][chain_of]
-        csum = np.cumsum(seg, axis=0)
-        offset = csum - np.repeat(csum[top.starts[:-1]] - seg[top.starts[:-1]], counts, axis=0)
-        last = top.starts[1:] - 1
+        offset = _chain_cumsum(seg, top.starts)
         mask = np.ones(len(l0), dtype=bool)
-        mask[last] = False
+        mask[top.starts[1:] - 1] = False
+        mask &= np.repeat(laid, counts)
+        old = self.positions[top.inner[np.repeat(laid, counts - 1)]]
         new = start[mask] + offset[mask]
-        old = self.positions[top.inner]
-        out[top.inner] = old + self.box.minimum_image(new - old)
-        return out
+        out[top.inner[np.repeat(laid, counts - 1)]] = old + self.box.minimum_image(new - old)
+        return out, int(np.sum(~laid))
 
     def _bend_planes(self, u: np.ndarray, chain_of: np.ndarray) -> np.ndarray:
         """A unit vector normal to each rope's direction u: towards the chain's present middle
@@ -267,9 +267,8 @@ class ChainReduction:
         b = b * top.signs[:, None]
         counts = np.diff(top.starts)
         # the chain's mean offset from its start, minus its part along u
-        csum = np.cumsum(b, axis=0)
-        offset = csum - np.repeat(csum[top.starts[:-1]] - b[top.starts[:-1]], counts, axis=0)
-        mean = np.add.reduceat(offset, top.starts[:-1], axis=0) / counts[:, None]
+        mean = np.add.reduceat(_chain_cumsum(b, top.starts), top.starts[:-1],
+                               axis=0) / counts[:, None]
         w = mean - np.einsum("ca,ca->c", mean, u)[:, None] * u
         if u.shape[1] == 2:
             normal = np.c_[-u[:, 1], u[:, 0]]
@@ -283,11 +282,24 @@ class ChainReduction:
         return w / np.linalg.norm(w, axis=1)[:, None]
 
 
+def _chain_cumsum(values: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Running sums of ``values`` (rows, chain after chain) restarted at each chain's start."""
+    out = np.array(values, dtype=float)
+    counts = np.diff(starts)
+    for k in range(1, int(counts.max(initial=0))):
+        at = starts[:-1][counts > k] + k
+        out[at] += out[at - 1]
+    return out
+
+
 def _arc_angles(l0: np.ndarray, c: np.ndarray, d: np.ndarray, total: np.ndarray,
-                slack: np.ndarray, chain_of: np.ndarray, starts: np.ndarray) -> np.ndarray:
+                slack: np.ndarray, chain_of: np.ndarray, starts: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
     """Bond angles phi = theta (c - c0) (radians) that close each slack chain at distance d
     with every bond at rest: sum l0 cos phi = d and sum l0 sin phi = 0, solved by Newton in
-    (theta, c0) per chain to round-off; 0 on the taut chains."""
+    (theta, c0) per chain to round-off; 0 on the taut chains. Also whether each chain was
+    solved (False where the two-parameter arc does not reach: below the chain's reach, or
+    with unequal bonds up to ~15 % of the way from it to L)."""
     def sums(w):
         return np.add.reduceat(w, starts[:-1])
 
@@ -308,13 +320,8 @@ def _arc_angles(l0: np.ndarray, c: np.ndarray, d: np.ndarray, total: np.ndarray,
         theta, c0 = theta - dt, c0 - dc
         if np.all(np.abs(f1[slack]) + np.abs(f2[slack]) <= 4 * np.finfo(float).eps * total[slack]):
             break
-    res = np.abs(f1) + np.abs(f2)
-    bad = slack & ~(res <= 1e-13 * total)
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"a slack chain (end-to-end {d[k]:.6g}, contour {total[k]:.6g}) "
-                         "cannot be laid out with every bond at its rest length")
-    return np.where(slack[chain_of], theta[chain_of] * (c - c0[chain_of]), 0.0)
+    laid = ~slack | (np.abs(f1) + np.abs(f2) <= 1e-13 * total)
+    return np.where(slack[chain_of], theta[chain_of] * (c - c0[chain_of]), 0.0), laid
 
 
 def reduce_chains(network: Network, positions: np.ndarray, box: Box, *,
@@ -323,7 +330,7 @@ def reduce_chains(network: Network, positions: np.ndarray, box: Box, *,
     its direct bonds and one rope per chain of 2-coordinated nodes (kappa = 0 only). Chains
     whose end-to-end distance d is within ``straight`` x L of their contour L stay explicit:
     a rope there sits at its kink, where its Hessian jumps."""
-    pos = np.asarray(positions, dtype=float)
+    pos = np.array(positions, dtype=float)
     b = network.bond_vectors(pos, box)
     l0 = network.rest_lengths
     top = ChainTopology.of(network)

@@ -217,7 +217,10 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
     (:mod:`.chains`, those near their contour left explicit), then the chains' inner nodes
     are put back at their minima: W = 100, a sweep state (-1, gamma = -0.5595, rms strain
     0.04) that FIRE and the full-network Newton drained for 326 s (533k iterations) through
-    chains about to buckle took 5 iterations (0.2 s) from force 1e-9. Near gamma_c the found
+    chains about to buckle took 5 iterations (0.2 s) from force 1e-9 (in the ladder: 7106
+    FIRE and Newton iterations, 1.7 s). A chain the expansion cannot lay out (a slack chain
+    of unequal bonds, :meth:`.chains.ChainReduction.expand`) hands the rest of the iteration
+    budget to the full network, from the expanded state. Near gamma_c the found
     state depends on the path, and there the reduction changes it: with ropes at every state
     the W = 50 -1 bisection ended on another floppy state at one trial (rigid for plain FIRE
     and the full-network ladder) and gamma_c moved by 6.4e-6 relative; so states nearer
@@ -232,19 +235,21 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
                    radius=0.1 * float(l0.min(initial=np.inf)), order_norm=2)
     full = objective(network, box, mu)
     strained = full[0](x0.ravel())[0] > 0.5 * mu * _ROPE_STRAIN ** 2 * float(l0.sum())
+    iterations, evaluations, stop = 0, 1, ""
     with threadpool_limits(limits=1, user_api="blas"):
         if strained:
             reduced = reduce_chains(network, x0, box, straight=_ROPE_STRAIGHT)
-            x, iterations, evaluations, stop = newton_polish(reduced.x, *reduced.objective(mu),
-                                                             **options)
-            try:
-                return reduced.expand(x), iterations, evaluations + 1, stop
-            except ValueError as folded:  # a slack chain of unequal bonds too short for a rope
-                stop = f"{folded}: on the full network, "
-        else:
-            iterations, evaluations, stop = 0, 0, ""
+            x, iterations, evals, stop = newton_polish(reduced.x, *reduced.objective(mu),
+                                                       **options)
+            x0, unlaid = reduced.expand(x)
+            evaluations += evals
+            if unlaid == 0 or iterations >= maxiter:
+                return x0, iterations, evaluations, stop
+            # a slack chain of unequal bonds whose arc was not found: on all nodes from there
+            stop = f"ropes ({iterations} it, {unlaid} chains not laid out): {stop}; then "
+            options["maxiter"] = maxiter - iterations
         x, more, evals, last = newton_polish(x0.ravel(), *full, **options)
-    return (x.reshape(network.n_nodes, network.dim), iterations + more, evaluations + evals + 1,
+    return (x.reshape(network.n_nodes, network.dim), iterations + more, evaluations + evals,
             stop + last)
 
 
