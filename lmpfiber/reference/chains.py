@@ -33,7 +33,7 @@ import scipy.sparse as sp
 
 from ..network import Box, Network
 from .energy import (ROUND_OFF_ALLOWANCE, HessianPattern, energy_and_gradient, energy_change,
-                     hessian_blocks)
+                     hessian_blocks, last_two)
 
 
 @dataclass(frozen=True)
@@ -172,15 +172,7 @@ class ChainReduction:
         :func:`.engine.newton_polish` takes them (see :func:`.engine.objective`)."""
         dim, n = self.network.dim, len(self.topology.kept)
         pattern = HessianPattern(n, dim, self.elements)
-        seen: list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = []
-
-        def geometry(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            for y, found in seen:
-                if np.array_equal(x, y):
-                    return found
-            found = self.geometry(x)
-            seen[:] = [(x.copy(), found)] + seen[:1]
-            return found
+        geometry = last_two(self.geometry)
 
         def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
             r, length = geometry(x)

@@ -15,6 +15,8 @@ tension positive, :func:`lmpfiber.conventions.bond_tension`) and its stiffness m
 
 from __future__ import annotations
 
+from typing import Any, Callable
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -28,6 +30,23 @@ def bond_geometry(positions: np.ndarray, box: Box, bonds: np.ndarray
     pos = np.asarray(positions, dtype=float)
     r = box.minimum_image(pos[bonds[:, 1]] - pos[bonds[:, 0]])
     return r, np.linalg.norm(r, axis=1)
+
+
+def last_two(compute: Callable[[np.ndarray], Any]) -> Callable[[np.ndarray], Any]:
+    """``compute`` (e.g. the bond geometry of flat positions) remembered for the last two
+    arguments seen: a Newton iteration evaluates the gradient at the trial point, then (if
+    accepted) the energy change and the Hessian at it."""
+    seen: list[tuple[np.ndarray, Any]] = []
+
+    def cached(x: np.ndarray) -> Any:
+        for y, found in seen:
+            if np.array_equal(x, y):
+                return found
+        found = compute(x)
+        seen[:] = [(x.copy(), found)] + seen[:1]
+        return found
+
+    return cached
 
 
 def _energy(length: np.ndarray, rest_lengths: np.ndarray, mu: float) -> float:

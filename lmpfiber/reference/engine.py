@@ -30,7 +30,7 @@ from .bending import (bending_energy, bending_gradient, bending_hessian, bending
                       deflections)
 from .chains import reduce_chains
 from .energy import (ROUND_OFF_ALLOWANCE, HessianPattern, bond_geometry, energy_and_gradient,
-                     energy_change, hessian_blocks, stress)
+                     energy_change, hessian_blocks, last_two, stress)
 
 #: Trust radius bounds of the Newton polish, in units of its initial radius.
 _RADIUS_MIN, _RADIUS_MAX = 1e-14, 10.0
@@ -160,17 +160,7 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
     coordinate size / bond length), times the allowance of :func:`.energy.energy_change`."""
     shape = (network.n_nodes, network.dim)
     args = (box, network.bonds, network.rest_lengths, mu)
-    # bond geometry of the last two positions seen: a Newton iteration evaluates fun at the
-    # trial point, then (accepted) change and hess at it
-    seen: list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = []
-
-    def geometry(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        for y, found in seen:
-            if np.array_equal(x, y):
-                return found
-        found = bond_geometry(x.reshape(shape), *args[:2])
-        seen[:] = [(x.copy(), found)] + seen[:1]
-        return found
+    geometry = last_two(lambda x: bond_geometry(x.reshape(shape), *args[:2]))
 
     def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
         e, g = energy_and_gradient(x.reshape(shape), *args, geometry=geometry(x))
