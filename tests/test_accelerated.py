@@ -165,6 +165,35 @@ def test_newton_ladder_leaves_a_fast_fire_alone(network):
     assert len(attempts(runs(1e-5, 1))) >= 3
 
 
+def test_newton_attempts_may_stall_only_after_a_fast_fire_run(network, monkeypatch):
+    """The ladder passes ``stall`` (_NEWTON_GAIN) to a Newton attempt exactly when the FIRE
+    run before it reached its rung in fewer than newton_after iterations: with newton_after
+    = 10^6 every FIRE run that reached its rung is fast, with newton_after = 1 none is."""
+    from lmpfiber.lammps.driver import _NEWTON_GAIN
+    from lmpfiber.reference import engine
+    polish, seen = engine.polish_bonds, []
+
+    def recording(*args, stall=None, **kwargs):
+        seen.append(stall)
+        return polish(*args, stall=stall, **kwargs)
+
+    monkeypatch.setattr(engine, "polish_bonds", recording)
+    for after in (10 ** 6, 1):
+        seen.clear()
+        with LammpsShear(network, minimizer=Minimizer(
+                polish="newton", newton_ftol=1e-2, newton_first=1, newton_maxiter=9,
+                newton_after=after)) as sim:
+            sim.relax()
+            seen.clear()
+            step = sim.step_to(0.3)
+        runs = step.stop.split("; ")
+        before = [runs[k - 1] for k, run in enumerate(runs) if run.startswith("newton")]
+        assert step.converged and len(seen) == len(before) >= 2
+        fast = [after > 1 and not run.endswith("max iterations") for run in before]
+        assert seen == [_NEWTON_GAIN if f else None for f in fast]
+        assert any(fast) == (after > 1)
+
+
 @pytest.mark.parametrize("fire_drop, newton_drop, noise, expected", [
     (2e-10, 1e-10, 1e-21, 500 * 540 // 20),  # FIRE lowered E more: the budget grows with the cap
     (1e-12, 5e-11, 1e-21, 500),  # W = 100 valley: Newton lowers E, a grown budget goes unused

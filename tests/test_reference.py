@@ -289,6 +289,66 @@ def test_newton_polish_leaves_a_saddle():
     assert energy(x.reshape(pos.shape), *args_of(net)) < 1e-20
 
 
+def test_stall_test_reads_the_pace_of_its_last_window():
+    """Stalled: the iterations left at the last window's pace lower E by less than gain x |E|,
+    and the force norm has not reached a new low in that window."""
+    from lmpfiber.reference.engine import _STALL_WINDOW as w, _stalled
+    steady = list(np.arange(2 * w + 1) * 1e-3)  # 1e-3 per iteration
+    assert not _stalled(steady, 1.0, 500, w, 1e-3)
+    assert _stalled(steady, 1.0, 500, w, 1.0)  # 50 x 1e-3 ... at 1e-3 / iteration < 1.0
+    assert not _stalled(steady, 1.0, 500, w - 1, 1.0)  # a new force low in the window
+    assert not _stalled(steady, 1.0, w - 1, w, 1.0)  # fewer iterations left than a window
+    assert not _stalled(steady[: w], 1.0, 500, w, 1.0)  # not a window of history yet
+    flat = steady + [steady[-1]] * w  # no drop in the last window
+    assert _stalled(flat, 1e-30, w, w, 1e-3)
+
+
+def _tilted_trough(c: float):
+    """Two nodes in 2D, E = c dx + dy^2 / 2 for d = r_1 - r_0: no minimum, a constant pace."""
+    def fun(x):
+        d = x[2:] - x[:2]
+        g = np.array([-c, -d[1], c, d[1]])
+        return c * d[0] + 0.5 * d[1] ** 2, g
+
+    def hess(x):
+        return sp.csr_matrix(np.array([[0, 0, 0, 0], [0, 1, 0, -1], [0, 0, 0, 0], [0, -1, 0, 1.0]]))
+
+    def change(x, step):
+        d, s = x[2:] - x[:2], step[2:] - step[:2]
+        return c * s[0] + 0.5 * s[1] * (2 * d[1] + s[1]), 1e-15 * abs(fun(x)[0])
+
+    return fun, hess, change
+
+
+def test_newton_polish_stops_when_stalled_and_not_before():
+    """On a trough with a constant pace the polish runs to maxiter without ``stall`` and stops
+    "stalled" with a gain the rest of the budget cannot reach; a converging polish is the same
+    with and without ``stall``."""
+    from lmpfiber.reference.engine import _STALL_WINDOW
+    fun, hess, change = _tilted_trough(1e-3)
+    x0 = np.array([0.0, 0.0, 1e3, 0.5])
+    options = dict(dim=2, gtol=1e-14, maxiter=400, shift_floor=1e-12, radius=0.1)
+    x, iterations, _, stop = newton_polish(x0, fun, hess, change, **options)
+    assert (iterations, stop) == (400, "max iterations")
+    x, iterations, _, stop = newton_polish(x0, fun, hess, change, stall=1.0, **options)
+    assert stop == "stalled" and _STALL_WINDOW < iterations < 400 and fun(x)[0] < fun(x0)[0]
+    net = random_network(2, seed=2)
+    plain = polish(net, net.positions, mu=1.7)
+    shape = net.positions.shape
+
+    def fun(x):
+        e, g = energy_and_gradient(x.reshape(shape), *args_of(net), 1.7)
+        return e, g.ravel()
+
+    stalled = newton_polish(net.positions.ravel(), fun,
+                            lambda x: hessian(x.reshape(shape), *args_of(net), 1.7),
+                            lambda x, s: energy_change(x.reshape(shape), *args_of(net),
+                                                       s.reshape(shape), 1.7),
+                            dim=2, gtol=1e-12, maxiter=500, shift_floor=1e-12, radius=0.1,
+                            stall=1e-3)
+    assert stalled[1:] == plain[1:] and np.array_equal(stalled[0], plain[0])
+
+
 def test_shifted_hessian_inertia_and_solve():
     """H + s I factored by L D L^T: None exactly when it is not positive definite; the solve
     matches a dense one; the smallest positive definite shift is floor 8^k; a Hessian of the

@@ -45,7 +45,10 @@ class LammpsState:
 
 #: A Newton attempt that lowers the energy by less than this fraction of it has stalled: until
 #: the next attempt, a ``style`` run that reaches its rung in fewer than newton_after iterations
-#: is followed by the next rung, not by an attempt.
+#: is followed by the next rung, not by an attempt. An attempt after a ``style`` run that
+#: reached its rung in fewer than newton_after iterations also ends once the rest of its cap
+#: would, at its recent pace, lower E by less than this fraction (``stall`` of
+#: :func:`lmpfiber.reference.newton_polish`).
 _NEWTON_GAIN = 1e-3
 
 
@@ -197,14 +200,17 @@ class LammpsShear:
         more["evaluations"] += info["evaluations"]
         return more
 
-    def _newton(self, counts: dict, stops: list[str], ftol: float, maxiter: int) -> dict:
-        """One attempt of the reference Newton (at most ``maxiter`` iterations) from the
-        current LAMMPS positions towards ``ftol``, then the LAMMPS re-evaluation; summary with
-        ``counts`` (iterations, evaluations so far) added."""
+    def _newton(self, counts: dict, stops: list[str], ftol: float, maxiter: int,
+                stall: bool = False) -> dict:
+        """One attempt of the reference Newton (at most ``maxiter`` iterations; with ``stall``
+        fewer once it stalls, ``_NEWTON_GAIN``) from the current LAMMPS positions towards
+        ``ftol``, then the LAMMPS re-evaluation; summary with ``counts`` (iterations,
+        evaluations so far) added."""
         from ..reference.engine import polish_bonds
         # the 2-norm target sits below ftol by the round-off gap between numpy and LAMMPS
         x, iters, evals, stop = polish_bonds(self.network, self.positions(), self.box,
-                                             mu=self.mu, ftol=0.5 * ftol, maxiter=maxiter)
+                                             mu=self.mu, ftol=0.5 * ftol, maxiter=maxiter,
+                                             stall=_NEWTON_GAIN if stall else None)
         self._scatter(x)
         self._run("evaluate")
         stops.append(f"newton ({iters} it): {stop}")
@@ -229,7 +235,9 @@ class LammpsShear:
         raised the force that FIRE then took down a decade per 10-70 iterations. (Without the
         energy condition, near-threshold trials stopped on plateaus that the attempts drain:
         W = 20, a trial 2e-8 above gamma_c at sigma 1.5e-9 and E 8e-15 instead of 1.6e-10 and
-        1e-16, as plain FIRE; gamma_c 1.8e-7 low.) The first run reaches newton_ftol whatever
+        1e-16, as plain FIRE; gamma_c 1.8e-7 low.) An attempt after a ``style`` run that
+        reached its rung in fewer than newton_after iterations ends once it stalls
+        (``_NEWTON_GAIN``). The first run reaches newton_ftol whatever
         it costs: Newton steps from far above a minimum can land in another basin. A failed
         attempt is not wasted: near gamma_c it moves the state along the flat valley that
         ``style`` crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations
@@ -271,7 +279,9 @@ class LammpsShear:
                 rung = _next_rung(rung, ftol, info["fnorm"])  # style is fast: no attempt
                 continue
             relaxed = self._energy()
-            info = self._newton(info, stops, ftol, cap)
+            # where style reached its rung fast, an attempt that stops lowering E ends early
+            info = self._newton(info, stops, ftol, cap,
+                                stall=not budget_spent and ran < m.newton_after)
             if info["fnorm"] <= ftol:
                 break
             attempted = self._energy()

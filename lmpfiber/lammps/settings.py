@@ -46,7 +46,16 @@ class Minimizer:
                     basin stay short
     newton_maxiter  iteration cap of the later attempts (2000: near gamma_c at W = 100 a
                     valley that FIRE crawls through for 1e5 iterations takes Newton 500-2000;
-                    20 left FIRE stalling for 1e6 iterations at W = 50)
+                    20 left FIRE stalling for 1e6 iterations at W = 50). An attempt after
+                    a ``style`` run that reached its rung in fewer than newton_after
+                    iterations ends earlier once, at the pace of its last 50 iterations,
+                    the rest of its cap would lower the energy by less than 1e-3 of it and
+                    the force norm has not reached a new low in them (``stall`` of
+                    :func:`lmpfiber.reference.newton_polish`; W = 100: such an attempt ran
+                    2000 iterations, 38 s, for 2e-6 of E). After a budget-limited run the
+                    attempts run to their caps: long attempts are how the ladder leaves
+                    saddle plateaus (W = 50: attempts cut there alternated with FIRE for
+                    45k iterations before one found the way down)
     newton_after    ``style`` iterations between Newton attempts, at every rung after the
                     first attempt: a stalled ``style`` hands back to Newton instead of running
                     to maxiter. The budget grows with the attempt cap (newton_after x cap /

@@ -49,6 +49,8 @@ _NC_HALVINGS = 20
 _STEP_SHORT = 0.7
 #: Largest first-order correction of a trust-region step in the shift, relative to the step.
 _EXTRAPOLATE = 1.0
+#: Iterations over which :func:`newton_polish` measures its pace for the ``stall`` test.
+_STALL_WINDOW = 50
 
 
 @dataclass(frozen=True)
@@ -196,7 +198,8 @@ def objective(network: Network, box: Box, mu: float, bend: tuple | None = None
 
 
 def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float = MU,
-                 ftol: float, maxiter: int = 100) -> tuple[np.ndarray, int, int, str]:
+                 ftol: float, maxiter: int = 100, stall: float | None = None
+                 ) -> tuple[np.ndarray, int, int, str]:
     """:func:`newton_polish` of a central-force network at fixed ``box`` from ``positions``
     (N, dim) until the 2-norm of the global force vector is below ``ftol`` (force units, the
     LAMMPS ``minimize`` criterion); returns (positions (N, dim), iterations, evaluations, stop).
@@ -215,14 +218,17 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
     the W = 50 -1 bisection ended on another floppy state at one trial (rigid for plain FIRE
     and the full-network ladder) and gamma_c moved by 6.4e-6 relative; so states nearer
     rigidity, all floppy ones among them, are polished on the full network
-    (``benchmarks/results/near_critical.md``, session 13)."""
+    (``benchmarks/results/near_critical.md``, session 13). ``stall``: as in
+    :func:`newton_polish`."""
     check_range("ftol", float(ftol), 0.0, lo_open=True)
     maxiter = check_integer("maxiter", maxiter, 1)
+    if stall is not None:
+        check_range("stall", float(stall), 0.0, lo_open=True)
     x0 = np.asarray(positions, dtype=float)
     l0 = network.rest_lengths
     options = dict(dim=network.dim, gtol=float(ftol), maxiter=maxiter,
                    shift_floor=_SHIFT_FLOOR * mu / float(l0.min(initial=np.inf)),
-                   radius=0.1 * float(l0.min(initial=np.inf)), order_norm=2)
+                   radius=0.1 * float(l0.min(initial=np.inf)), order_norm=2, stall=stall)
     full = objective(network, box, mu)
     strained = full[0](x0.ravel())[0] > 0.5 * mu * _ROPE_STRAIN ** 2 * float(l0.sum())
     iterations, evaluations, stop = 0, 1, ""
@@ -247,8 +253,8 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
                   hess: Callable[[np.ndarray], sp.spmatrix],
                   change: Callable[[np.ndarray, np.ndarray], tuple[float, float]], *,
                   dim: int, gtol: float,
-                  maxiter: int, shift_floor: float, radius: float, order_norm: float = np.inf
-                  ) -> tuple[np.ndarray, int, int, str]:
+                  maxiter: int, shift_floor: float, radius: float, order_norm: float = np.inf,
+                  stall: float | None = None) -> tuple[np.ndarray, int, int, str]:
     """Trust-region Newton minimization to ||g|| < gtol; returns (x, iterations, evaluations,
     stop). ``order_norm`` is the norm of the test: inf (default) the largest component, 2 the
     2-norm of the global force vector.
@@ -266,17 +272,31 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     at ``radius`` and follows the ratio of actual to predicted energy change. Within energy
     round-off a step is accepted when it lowers |g|; if it does not and H has an eigenvalue
     below -shift_floor (a saddle), the lowest eigenvector is followed downhill instead.
+
+    ``stall`` (> 0, None: off) ends the minimization early ("stalled") once the iterations
+    left (at least ``_STALL_WINDOW``) would, at the pace of the last ``_STALL_WINDOW``, lower
+    E by less than ``stall`` x |E| while the force norm has not reached a new low in them
+    (W = 100: an attempt on a rigid trial 1.6e-4 above gamma_c spent 2000 iterations, 38 s,
+    lowering E by 2e-6 of it; ``benchmarks/results/near_critical.md``, session 14).
     """
-    g = fun(x)[1]
+    e0, g = fun(x)
     delta, iterations, evaluations, h, shift = radius, 0, 1, None, None
+    dropped = [0.0]  # energy lowered by the first k iterations, k = 0, 1, ...
+    lowest, lowest_at = np.inf, 0  # lowest force norm so far and its iteration
     while True:
-        if np.linalg.norm(g, ord=order_norm) < gtol:
+        norm = float(np.linalg.norm(g, ord=order_norm))
+        if norm < gtol:
             return x, iterations, evaluations, ("max force < gtol" if order_norm == np.inf
                                                 else f"force {order_norm:g}-norm < gtol")
         if iterations >= maxiter:
             return x, iterations, evaluations, "max iterations"
         if delta < _RADIUS_MIN * radius:
             return x, iterations, evaluations, "trust region collapsed"
+        if norm < lowest:
+            lowest, lowest_at = norm, iterations
+        if stall is not None and _stalled(dropped, abs(e0 - dropped[-1]), maxiter - iterations,
+                                          iterations - lowest_at, stall):
+            return x, iterations, evaluations, "stalled"
         iterations += 1
         if h is None:
             h = _ShiftedHessian(hess(x), shift_floor)
@@ -297,13 +317,27 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
             delta = 0.25 * min(size, delta)
         elif rho > 0.75 and size > 0.9 * delta:  # (>= 0.7 delta: 46 % more factorizations)
             delta = min(2.0 * delta, _RADIUS_MAX * radius)
+        dropped.append(dropped[-1])
         if accept:
             x, g, h = x + step, g_new, None
+            dropped[-1] -= de
         elif in_noise and h.positive_definite()[0] > shift_floor:
             x_nc, g_nc, n_eval = _follow_negative_curvature(x, g, h, fun, change, dim, radius)
             evaluations += n_eval
             if x_nc is not None:
                 x, g, h, delta = x_nc, g_nc, None, radius
+                lowest_at = iterations  # a way down found: the pace starts again
+
+
+def _stalled(dropped: list[float], energy: float, left: int, since_lowest: int,
+             gain: float) -> bool:
+    """The ``stall`` test of :func:`newton_polish`: ``dropped`` the energy lowered after each
+    iteration so far, ``energy`` |E| now, ``left`` the iterations left, ``since_lowest`` the
+    iterations since the force norm's lowest value."""
+    w = _STALL_WINDOW
+    if len(dropped) <= w or left < w or since_lowest < w:
+        return False
+    return (dropped[-1] - dropped[-1 - w]) / w * left < gain * energy
 
 
 class _Factorizations:
