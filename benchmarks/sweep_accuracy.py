@@ -10,14 +10,15 @@ Every run is :func:`lmpfiber.protocol.run_sample` in the + direction on one tria
 Table 1 compares each strategy (``accuracy_vs_cost.FAMILIES``) with the reference run at the
 same protocol: relative errors of gamma_c, K_c and of sigma_xy and K at Dgamma = 1e-4, 1e-3,
 1e-2 and 1e-1 (sweep points of every grid: log-spaced from 1e-6 with a whole number of points
-per decade; K = d sigma / d gamma of the sweep, :func:`lmpfiber.shear.differential_modulus`),
+per decade; K = d sigma / d gamma of the sweep, :func:`lmpfiber.shear.differential_modulus`,
+one-sided at the sweep's end, Dgamma = 1e-1),
 CPU (process) time and iterations. Table 2 keeps the default strategy (``settle:1e-12``, the
 command-line defaults) and changes the strain steps: per_decade against the finest grid run
 (K's finite-difference error; sigma at the same strains is unchanged unless the path is), and
 dgamma against dgamma = 0.01 (a different bracketing path reaches other floppy states, so this
 is the protocol's own history dependence, not a minimizer error). Results are cached in
-benchmarks/results/sweep_accuracy.json (an interrupted run resumes); writes
-benchmarks/results/sweep_accuracy.md.
+benchmarks/results/sweep_accuracy.json (an interrupted run resumes; delete entries to redo
+them: the table lists the code digests of its rows); writes benchmarks/results/sweep_accuracy.md.
 """
 
 from __future__ import annotations
@@ -126,6 +127,8 @@ def main() -> None:
         return runs[key]
 
     ref = get(args.reference, base, args.reference)
+    if "failed" in ref:
+        raise SystemExit(f"reference {args.reference} did not finish: {ref['failed']}")
     lines = [f"Triangular W = {args.W}, z = 3.3, seed {args.seed}, + direction, `run_sample` "
              f"to Dgamma = 1e-1 ({base.per_decade} sweep points per decade, dgamma "
              f"{base.dgamma:g}, 20 bisections); relative errors against {args.reference} at the "
@@ -134,8 +137,11 @@ def main() -> None:
     lines += [row(name, get(name, base, name), ref) for name in args.strategies]
     finest = max([base.per_decade] + args.per_decade)
     grids = {k: get(DEFAULT_STRATEGY, dataclasses.replace(base, per_decade=k),
-                    f"{DEFAULT_STRATEGY} per_decade {k}") for k in args.per_decade}
+                    f"{DEFAULT_STRATEGY} per_decade {k}")
+             for k in args.per_decade if k != base.per_decade}
     grids[base.per_decade] = get(DEFAULT_STRATEGY, base, DEFAULT_STRATEGY)
+    if "failed" in grids[finest]:
+        raise SystemExit(f"the finest grid ({finest} per decade) did not finish")
     steps = {d: get(DEFAULT_STRATEGY, dataclasses.replace(base, dgamma=d),
                     f"{DEFAULT_STRATEGY} dgamma {d:g}") for d in args.dgamma}
     lines += ["", f"Strain steps, {DEFAULT_STRATEGY}: sweep points per decade against the "
@@ -145,6 +151,8 @@ def main() -> None:
     lines += [row(f"per_decade {k}", grids[k], grids[finest]) for k in sorted(grids)
               if k != finest]
     lines += [row(f"dgamma {d:g}", steps[d], grids[base.per_decade]) for d in sorted(steps)]
+    digests = sorted({r.get("code", "-") for r in runs.values()})
+    lines += ["", f"Code digests of the rows (`lmpfiber.provenance.code_digest`): {', '.join(digests)}."]
     text = "\n".join(lines) + "\n"
     write_text_atomic(RESULTS / "sweep_accuracy.md", text)
     print(text)

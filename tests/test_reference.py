@@ -295,7 +295,7 @@ def test_stall_test_reads_the_pace_of_its_last_window():
     from lmpfiber.reference.engine import _STALL_WINDOW as w, _stalled
     steady = list(np.arange(2 * w + 1) * 1e-3)  # 1e-3 per iteration
     assert not _stalled(steady, 1.0, 500, w, 1e-3)
-    assert _stalled(steady, 1.0, 500, w, 1.0)  # 50 x 1e-3 ... at 1e-3 / iteration < 1.0
+    assert _stalled(steady, 1.0, 500, w, 1.0)  # 500 left at 1e-3 / iteration: 0.5 < 1.0
     assert not _stalled(steady, 1.0, 500, w - 1, 1.0)  # a new force low in the window
     assert not _stalled(steady, 1.0, w - 1, w, 1.0)  # fewer iterations left than a window
     assert not _stalled(steady[: w], 1.0, 500, w, 1.0)  # not a window of history yet
@@ -320,10 +320,25 @@ def _tilted_trough(c: float):
     return fun, hess, change
 
 
+def _polish_from(net: Network, x0: np.ndarray, stall: float | None, maxiter: int):
+    shape = x0.shape
+
+    def fun(x):
+        e, g = energy_and_gradient(x.reshape(shape), *args_of(net), 1.0)
+        return e, g.ravel()
+
+    return newton_polish(x0.ravel(), fun, lambda x: hessian(x.reshape(shape), *args_of(net)),
+                         lambda x, s: energy_change(x.reshape(shape), *args_of(net),
+                                                    s.reshape(shape), 1.0),
+                         dim=net.dim, gtol=1e-12, maxiter=maxiter, shift_floor=1e-12,
+                         radius=0.1, stall=stall)
+
+
 def test_newton_polish_stops_when_stalled_and_not_before():
     """On a trough with a constant pace the polish runs to maxiter without ``stall`` and stops
-    "stalled" with a gain the rest of the budget cannot reach; a converging polish is the same
-    with and without ``stall``."""
+    "stalled" with a gain the rest of the budget cannot reach; so does a diluted lattice that
+    does not converge in 1000 iterations, while one that converges in 703 (reaching new force
+    lows) is the same with and without ``stall``."""
     from lmpfiber.reference.engine import _STALL_WINDOW
     fun, hess, change = _tilted_trough(1e-3)
     x0 = np.array([0.0, 0.0, 1e3, 0.5])
@@ -332,20 +347,19 @@ def test_newton_polish_stops_when_stalled_and_not_before():
     assert (iterations, stop) == (400, "max iterations")
     x, iterations, _, stop = newton_polish(x0, fun, hess, change, stall=1.0, **options)
     assert stop == "stalled" and _STALL_WINDOW < iterations < 400 and fun(x)[0] < fun(x0)[0]
-    net = random_network(2, seed=2)
-    plain = polish(net, net.positions, mu=1.7)
-    shape = net.positions.shape
 
-    def fun(x):
-        e, g = energy_and_gradient(x.reshape(shape), *args_of(net), 1.7)
-        return e, g.ravel()
+    def perturbed(W, keep, seed):
+        net = diluted_lattice(W, keep, seed)
+        return net, net.positions + 0.2 * np.random.default_rng(seed).standard_normal(
+            net.positions.shape)
 
-    stalled = newton_polish(net.positions.ravel(), fun,
-                            lambda x: hessian(x.reshape(shape), *args_of(net), 1.7),
-                            lambda x, s: energy_change(x.reshape(shape), *args_of(net),
-                                                       s.reshape(shape), 1.7),
-                            dim=2, gtol=1e-12, maxiter=500, shift_floor=1e-12, radius=0.1,
-                            stall=1e-3)
+    net, x0 = perturbed(8, 0.7, 0)
+    assert _polish_from(net, x0, None, 1000)[1:] == (1000, 1001, "max iterations")
+    x, iterations, _, stop = _polish_from(net, x0, 1e-3, 1000)
+    assert stop == "stalled" and 2 * _STALL_WINDOW <= iterations < 1000
+    net, x0 = perturbed(10, 0.65, 2)
+    plain, stalled = _polish_from(net, x0, None, 2000), _polish_from(net, x0, 1e-3, 2000)
+    assert plain[1:] == (703, 704, "max force < gtol")
     assert stalled[1:] == plain[1:] and np.array_equal(stalled[0], plain[0])
 
 

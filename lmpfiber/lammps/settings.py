@@ -46,9 +46,10 @@ class Minimizer:
                     basin stay short
     newton_maxiter  iteration cap of the later attempts (2000: near gamma_c at W = 100 a
                     valley that FIRE crawls through for 1e5 iterations takes Newton 500-2000;
-                    20 left FIRE stalling for 1e6 iterations at W = 50). An attempt after
-                    a ``style`` run that reached its rung in fewer than newton_after
-                    iterations ends earlier once, at the pace of its last 50 iterations,
+                    20 left FIRE stalling for 1e6 iterations at W = 50). An attempt (with
+                    a cap of 100 or more) after a ``style`` run that reached its rung in
+                    fewer than newton_after iterations ends earlier once, at the pace of
+                    its last 50 iterations,
                     the rest of its cap would lower the energy by less than 1e-3 of it and
                     the force norm has not reached a new low in them (``stall`` of
                     :func:`lmpfiber.reference.newton_polish`; W = 100: such an attempt ran

@@ -275,7 +275,9 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
 
     ``stall`` (> 0, None: off) ends the minimization early ("stalled") once the iterations
     left (at least ``_STALL_WINDOW``) would, at the pace of the last ``_STALL_WINDOW``, lower
-    E by less than ``stall`` x |E| while the force norm has not reached a new low in them
+    E by less than ``stall`` x |E| while the force norm has not reached a new low in them (so
+    only after 2 ``_STALL_WINDOW`` iterations; near a rigid minimum the energy condition
+    holds, and a converging run is kept by its new force lows)
     (W = 100: an attempt on a rigid trial 1.6e-4 above gamma_c spent 2000 iterations, 38 s,
     lowering E by 2e-6 of it; ``benchmarks/results/near_critical.md``, session 14).
     """
@@ -322,10 +324,12 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
             x, g, h = x + step, g_new, None
             dropped[-1] -= de
         elif in_noise and h.positive_definite()[0] > shift_floor:
-            x_nc, g_nc, n_eval = _follow_negative_curvature(x, g, h, fun, change, dim, radius)
+            x_nc, g_nc, n_eval, de = _follow_negative_curvature(x, g, h, fun, change, dim,
+                                                                radius)
             evaluations += n_eval
             if x_nc is not None:
                 x, g, h, delta = x_nc, g_nc, None, radius
+                dropped[-1] -= de
                 lowest_at = iterations  # a way down found: the pace starts again
 
 
@@ -566,8 +570,8 @@ def _follow_negative_curvature(x: np.ndarray, g: np.ndarray, h: _ShiftedHessian,
                                change: Callable[[np.ndarray, np.ndarray], tuple[float, float]],
                                dim: int, max_move: float):
     """Backtracking search along the lowest eigenvector of H, downhill, first node move
-    ``max_move``: (x, g, evaluations) of the first point lowering E by more than the
-    round-off of the change, or (None, None, evaluations)."""
+    ``max_move``: (x, g, evaluations, energy change) of the first point lowering E by more
+    than the round-off of the change, or (None, None, evaluations, 0)."""
     shift, solve = h.positive_definite()
     n = h.matrix.shape[0]
     v0 = np.random.default_rng(0).standard_normal(n)
@@ -579,6 +583,6 @@ def _follow_negative_curvature(x: np.ndarray, g: np.ndarray, h: _ShiftedHessian,
     for evaluations in range(1, _NC_HALVINGS + 1):
         de, tol = change(x, alpha * v)
         if de < -tol:
-            return x + alpha * v, fun(x + alpha * v)[1], evaluations + 1
+            return x + alpha * v, fun(x + alpha * v)[1], evaluations + 1, de
         alpha /= 2.0
-    return None, None, evaluations
+    return None, None, evaluations, 0.0
