@@ -49,9 +49,9 @@ class Minimizer:
                     20 left FIRE stalling for 1e6 iterations at W = 50). An attempt (with
                     a cap of 100 or more) after a ``style`` run that reached its rung in
                     fewer than newton_after iterations ends earlier once, at the pace of
-                    its last 50 iterations,
-                    the rest of its cap would lower the energy by less than 1e-3 of it and
-                    the force norm has not reached a new low in them (``stall`` of
+                    its last 50 iterations, the rest of its cap would lower the energy by
+                    less than 1e-3 of it and the force norm has not reached a new low in
+                    them (``stall`` of
                     :func:`lmpfiber.reference.newton_polish`; W = 100: such an attempt ran
                     2000 iterations, 38 s, for 2e-6 of E). After a budget-limited run the
                     attempts run to their caps: long attempts are how the ladder leaves

@@ -275,11 +275,11 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
 
     ``stall`` (> 0, None: off) ends the minimization early ("stalled") once the iterations
     left (at least ``_STALL_WINDOW``) would, at the pace of the last ``_STALL_WINDOW``, lower
-    E by less than ``stall`` x |E| while the force norm has not reached a new low in them (so
-    only after 2 ``_STALL_WINDOW`` iterations; near a rigid minimum the energy condition
-    holds, and a converging run is kept by its new force lows)
-    (W = 100: an attempt on a rigid trial 1.6e-4 above gamma_c spent 2000 iterations, 38 s,
-    lowering E by 2e-6 of it; ``benchmarks/results/near_critical.md``, session 14).
+    E by less than ``stall`` x |E| while the force norm has not reached a new low in them: so
+    only after 2 ``_STALL_WINDOW`` iterations, and near a rigid minimum, where the energy
+    condition holds, a converging run is kept by its new force lows. W = 100: an attempt on a
+    rigid trial 1.6e-4 above gamma_c spent 2000 iterations, 38 s, lowering E by 2e-6 of it
+    (``benchmarks/results/near_critical.md``, session 14).
     """
     e0, g = fun(x)
     delta, iterations, evaluations, h, shift = radius, 0, 1, None, None
