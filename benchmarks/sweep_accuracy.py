@@ -66,9 +66,8 @@ def run(net, name: str, protocol: Protocol) -> dict:
 
 def at_excess(res: dict, key: str) -> dict[float, float]:
     """``key`` (sigma or K) at the points of ``EXCESS`` the run's sweep reached."""
-    out = {}
+    out, x = {}, np.asarray(res["excess"])
     for target in EXCESS:
-        x = np.asarray(res["excess"])
         k = int(np.argmin(np.abs(np.log(x / target)))) if len(x) else -1
         if k >= 0 and abs(np.log(x[k] / target)) < 1e-6:
             out[target] = res[key][k]
@@ -93,8 +92,9 @@ def header(first: str) -> list[str]:
 
 
 def row(label: str, res: dict, ref: dict) -> str:
-    if "failed" in res:
-        return f"| {label} | failed: {res['failed']} |"
+    for run_, what in ((res, "failed"), (ref, "its reference failed")):
+        if "failed" in run_:
+            return f"| {label} | {what}: {run_['failed']} |"
     cells = [label] + relative_errors(res, ref) + [f"{res['cpu_seconds']:.1f}",
                                                    str(res["iterations"])]
     return "| " + " | ".join(cells) + " |"
@@ -131,7 +131,7 @@ def main() -> None:
         raise SystemExit(f"reference {args.reference} did not finish: {ref['failed']}")
     lines = [f"Triangular W = {args.W}, z = 3.3, seed {args.seed}, + direction, `run_sample` "
              f"to Dgamma = 1e-1 ({base.per_decade} sweep points per decade, dgamma "
-             f"{base.dgamma:g}, 20 bisections); relative errors against {args.reference} at the "
+             f"{base.dgamma:g}, {base.bisections} bisections); relative errors against {args.reference} at the "
              "same protocol; CPU = process time on a shared 2-core machine.", ""]
     lines += header("strategy")
     lines += [row(name, get(name, base, name), ref) for name in args.strategies]
@@ -140,8 +140,6 @@ def main() -> None:
                     f"{DEFAULT_STRATEGY} per_decade {k}")
              for k in args.per_decade if k != base.per_decade}
     grids[base.per_decade] = get(DEFAULT_STRATEGY, base, DEFAULT_STRATEGY)
-    if "failed" in grids[finest]:
-        raise SystemExit(f"the finest grid ({finest} per decade) did not finish")
     steps = {d: get(DEFAULT_STRATEGY, dataclasses.replace(base, dgamma=d),
                     f"{DEFAULT_STRATEGY} dgamma {d:g}") for d in args.dgamma}
     lines += ["", f"Strain steps, {DEFAULT_STRATEGY}: sweep points per decade against the "

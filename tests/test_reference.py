@@ -250,7 +250,8 @@ def test_invalid_parameters(kwargs):
         ReferenceShear(triangular_lattice(4), **kwargs)
 
 
-def polish(net: Network, x0: np.ndarray, mu: float = 1.0):
+def polish(net: Network, x0: np.ndarray, mu: float = 1.0, *, maxiter: int = 500,
+           stall: float | None = None):
     """:func:`newton_polish` on a network at fixed box, from positions x0."""
     shape = x0.shape
 
@@ -262,8 +263,8 @@ def polish(net: Network, x0: np.ndarray, mu: float = 1.0):
         return energy_change(x.reshape(shape), *args_of(net), step.reshape(shape), mu)
 
     return newton_polish(x0.ravel(), fun, lambda x: hessian(x.reshape(shape), *args_of(net), mu),
-                         change, dim=net.dim, gtol=1e-12, maxiter=500, shift_floor=1e-12,
-                         radius=0.1)
+                         change, dim=net.dim, gtol=1e-12, maxiter=maxiter, shift_floor=1e-12,
+                         radius=0.1, stall=stall)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -320,20 +321,6 @@ def _tilted_trough(c: float):
     return fun, hess, change
 
 
-def _polish_from(net: Network, x0: np.ndarray, stall: float | None, maxiter: int):
-    shape = x0.shape
-
-    def fun(x):
-        e, g = energy_and_gradient(x.reshape(shape), *args_of(net), 1.0)
-        return e, g.ravel()
-
-    return newton_polish(x0.ravel(), fun, lambda x: hessian(x.reshape(shape), *args_of(net)),
-                         lambda x, s: energy_change(x.reshape(shape), *args_of(net),
-                                                    s.reshape(shape), 1.0),
-                         dim=net.dim, gtol=1e-12, maxiter=maxiter, shift_floor=1e-12,
-                         radius=0.1, stall=stall)
-
-
 def test_newton_polish_stops_when_stalled_and_not_before():
     """On a trough with a constant pace the polish runs to maxiter without ``stall`` and stops
     "stalled" with a gain the rest of the budget cannot reach; so does a diluted lattice that
@@ -354,11 +341,12 @@ def test_newton_polish_stops_when_stalled_and_not_before():
             net.positions.shape)
 
     net, x0 = perturbed(8, 0.7, 0)
-    assert _polish_from(net, x0, None, 1000)[1:] == (1000, 1001, "max iterations")
-    x, iterations, _, stop = _polish_from(net, x0, 1e-3, 1000)
+    assert polish(net, x0, maxiter=1000)[1:] == (1000, 1001, "max iterations")
+    x, iterations, _, stop = polish(net, x0, maxiter=1000, stall=1e-3)
     assert stop == "stalled" and 2 * _STALL_WINDOW <= iterations < 1000
     net, x0 = perturbed(10, 0.65, 2)
-    plain, stalled = _polish_from(net, x0, None, 2000), _polish_from(net, x0, 1e-3, 2000)
+    plain = polish(net, x0, maxiter=2000)
+    stalled = polish(net, x0, maxiter=2000, stall=1e-3)
     assert plain[1:] == (703, 704, "max force < gtol")
     assert stalled[1:] == plain[1:] and np.array_equal(stalled[0], plain[0])
 
