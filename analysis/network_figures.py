@@ -2,7 +2,7 @@
 
 Fig. A1: one PNG per model, diluted as in the paper (triangular, packing 2D/3D to z = 3.3,
 Voronoi to 2.6; Mikado to 3.0, because at rho = 7 its undiluted z = 2 Nb / N is ~3.13 < 3.3,
-see lmpfiber.generators.mikado). Fig. A2: rest-length distributions of the undiluted Mikado and
+see lmpfiber.models.mikado). Fig. A2: rest-length distributions of the undiluted Mikado and
 Voronoi networks (W = 50, two seeds each pooled).
 
 Usage: python -m analysis.network_figures [--out analysis/figures]
@@ -13,8 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lmpfiber.generators import mikado, packing, triangular, voronoi
-from lmpfiber.snapshot import bond_length_distribution, snapshot
+from lmpfiber.models import mikado, packing, triangular, voronoi
+from lmpfiber.analysis.snapshot import bond_length_distribution, snapshot
 
 SNAPSHOTS = {
     "a1a_triangular": lambda: triangular(W=30, z=3.3, seed=1),

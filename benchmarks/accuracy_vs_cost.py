@@ -12,7 +12,7 @@ points for K_c) and is compared with a tight reference run of the same network:
 
 Strategies: LAMMPS FIRE, CG (``min_modify line backtrack``) and CG with ``line quadratic``
 at ftol 1e-8 ... 1e-12, the accelerated ``newton`` strategy (FIRE to ``newton_ftol``, then
-the reference trust-region Newton, ladder of :class:`lmpfiber.lammps.Minimizer`) and
+the reference trust-region Newton, ladder of :class:`lmpfiber.engines.lammps.Minimizer`) and
 ``settle`` (``newton`` with the settled-rigidity protocol, ``Protocol(settle=0.25)``) and
 ``interpolated`` (``settle`` with the trials placed by interpolation,
 ``Protocol(search="interpolated")``).
@@ -42,11 +42,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpfiber.conventions import force_floor, shear_component
+from lmpfiber.physics.conventions import force_floor, shear_component
 from lmpfiber.errors import ConvergenceError
-from lmpfiber.generators import generate, triangular
+from lmpfiber.models import generate, triangular
 from lmpfiber.io.atomic import write_text_atomic
-from lmpfiber.lammps import LammpsShear, Minimizer
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import Protocol, critical_strain
 from lmpfiber.provenance import code_digest
 

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpfiber.generators import triangular
-from lmpfiber.lammps import LammpsShear
-from lmpfiber.shear import strain_grid, sweep
+from lmpfiber.models import triangular
+from lmpfiber.engines.lammps import LammpsShear
+from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 KAPPAS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-2, 1.0)
 

@@ -16,8 +16,8 @@ import platform
 import time
 from pathlib import Path
 
-from lmpfiber.generators import mikado, triangular, voronoi
-from lmpfiber.generators.packing import jam
+from lmpfiber.models import mikado, triangular, voronoi
+from lmpfiber.models.packing import jam
 
 CASES = [("triangular", 2, (20, 50, 100)), ("mikado", 2, (20, 50, 100)),
          ("voronoi", 2, (20, 50, 100)), ("packing", 2, (20, 50, 100)), ("packing", 3, (6, 10, 20))]

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpfiber.generators import triangular
-from lmpfiber.lammps import LammpsShear, Minimizer
-from lmpfiber.shear import strain_grid, sweep
+from lmpfiber.models import triangular
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
+from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 THRESHOLD = 1e-9
 

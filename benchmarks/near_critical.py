@@ -21,8 +21,8 @@ import argparse
 import sys
 import time
 
-from lmpfiber.generators import triangular
-from lmpfiber.lammps import LammpsShear, Minimizer
+from lmpfiber.models import triangular
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
 
 THRESHOLD = 1e-9
 

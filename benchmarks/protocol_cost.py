@@ -33,8 +33,8 @@ import time
 from pathlib import Path
 
 from lmpfiber.cli import parse_settle
-from lmpfiber.generators import triangular
-from lmpfiber.lammps import LammpsShear, Minimizer
+from lmpfiber.models import triangular
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import PHASES, SEARCHES, Protocol, run_sample
 
 

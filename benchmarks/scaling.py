@@ -35,8 +35,8 @@ import numpy as np
 
 def measure(W: int, seed: int, steps: bool, rigid: bool) -> dict:
     """All measurements of one size (runs in the child process)."""
-    from lmpfiber.generators import triangular
-    from lmpfiber.lammps import LammpsShear, Minimizer
+    from lmpfiber.models import triangular
+    from lmpfiber.engines.lammps import LammpsShear, Minimizer
 
     t0 = time.perf_counter()
     net = triangular(W=W, z=3.3, seed=seed)

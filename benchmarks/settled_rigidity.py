@@ -15,8 +15,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from lmpfiber.generators import triangular
-from lmpfiber.lammps import LammpsShear, Minimizer
+from lmpfiber.models import triangular
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import Protocol, critical_strain
 
 

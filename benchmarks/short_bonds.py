@@ -15,9 +15,9 @@ import argparse
 import sys
 import time
 
-from lmpfiber.generators import mikado
-from lmpfiber.lammps import LammpsShear
-from lmpfiber.shear import strain_grid, sweep
+from lmpfiber.models import mikado
+from lmpfiber.engines.lammps import LammpsShear
+from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 
 def main(argv: list[str] | None = None) -> None:

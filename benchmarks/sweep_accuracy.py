@@ -10,7 +10,7 @@ Every run is :func:`lmpfiber.protocol.run_sample` in the + direction on one tria
 Table 1 compares each strategy (``accuracy_vs_cost.FAMILIES``) with the reference run at the
 same protocol: relative errors of gamma_c, K_c and of sigma_xy and K at Dgamma = 1e-4, 1e-3,
 1e-2 and 1e-1 (sweep points of every grid: log-spaced from 1e-6 with a whole number of points
-per decade; K = d sigma / d gamma of the sweep, :func:`lmpfiber.shear.differential_modulus`,
+per decade; K = d sigma / d gamma of the sweep, :func:`lmpfiber.physics.shear.differential_modulus`,
 one-sided at the sweep's end, Dgamma = 1e-1),
 CPU (process) time and iterations. Table 2 keeps the default strategy (``settle:1e-12``, the
 command-line defaults) and changes the strain steps: per_decade against the finest grid run
@@ -33,9 +33,9 @@ import numpy as np
 from accuracy_vs_cost import FAMILIES, minimizer
 
 from lmpfiber.errors import ConvergenceError
-from lmpfiber.generators import triangular
+from lmpfiber.models import triangular
 from lmpfiber.io.atomic import write_text_atomic
-from lmpfiber.lammps import LammpsShear
+from lmpfiber.engines.lammps import LammpsShear
 from lmpfiber.protocol import Protocol, run_sample
 from lmpfiber.provenance import code_digest
 

@@ -31,8 +31,8 @@ STORE = Path(__file__).parent / "results" / "validation"
 def one(W: int, seed: int, settle: float | None, store: Path) -> dict:
     """gamma_c and K_c of one network (positive shear), its cost and rho. A killed seed
     resumes from its journal in ``store`` (CPU then counts the resumed part only)."""
-    from lmpfiber.generators import triangular
-    from lmpfiber.lammps import LammpsShear, Minimizer
+    from lmpfiber.models import triangular
+    from lmpfiber.engines.lammps import LammpsShear, Minimizer
     from lmpfiber.protocol import Protocol, critical_strain
 
     net = triangular(W=W, z=3.3, seed=seed)

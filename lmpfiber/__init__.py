@@ -2,7 +2,7 @@
 
 from .errors import (ConvergenceError, DataFileError, LammpsError, LammpsUnavailableError,
                      LmpfiberError, MixedCodeWarning, ParameterError)
-from .network import Box, Network
+from .physics.network import Box, Network
 from .provenance import code_digest  # the digest of the code as imported (first, once)
 
 __version__ = "0.1.0"

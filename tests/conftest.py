@@ -11,7 +11,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import pytest  # noqa: E402
 
-from lmpfiber.generators import triangular
+from lmpfiber.models import triangular
 
 
 @pytest.fixture(scope="session")

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from lmpfiber.errors import ParameterError
-from lmpfiber.generators import triangular
-from lmpfiber.lammps import LammpsShear, Minimizer
+from lmpfiber.models import triangular
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import Protocol, critical_strain
-from lmpfiber.reference import stress
+from lmpfiber.physics.energy import stress
 
 #: Short bisection (bracket 0.01 / 2**10 ~ 1e-5): gamma_c agrees to 1e-6 only when every
 #: state is classified the same way by both strategies.
@@ -55,7 +55,7 @@ def test_newton_on_ropes_agrees_with_fire_far_past_gamma_c(network, monkeypatch)
     """Far past gamma_c (rms bond strain above 1e-3) the Newton attempts run with the chains of
     2-coordinated nodes as ropes; LAMMPS's re-evaluation of the full network is converged, and
     on the same strain path its stress is plain FIRE's."""
-    import lmpfiber.reference.engine as engine
+    import lmpfiber.solvers.polish as engine
     reduced = []
     reduce_chains = engine.reduce_chains
     monkeypatch.setattr(engine, "reduce_chains",
@@ -169,8 +169,8 @@ def test_newton_attempts_may_stall_only_after_a_fast_fire_run(network, monkeypat
     """The ladder passes ``stall`` (_NEWTON_GAIN) to a Newton attempt exactly when the FIRE
     run before it reached its rung in fewer than newton_after iterations: with newton_after
     = 10^6 every FIRE run that reached its rung is fast, with newton_after = 1 none is."""
-    from lmpfiber.lammps.driver import _NEWTON_GAIN
-    from lmpfiber.reference import engine
+    from lmpfiber.engines.lammps.driver import _NEWTON_GAIN
+    import lmpfiber.solvers.polish as engine
     polish, seen = engine.polish_bonds, []
 
     def recording(*args, stall=None, **kwargs):
@@ -203,7 +203,7 @@ def test_newton_attempts_may_stall_only_after_a_fast_fire_run(network, monkeypat
 ])
 def test_fire_budget_stays_low_only_while_newton_out_descends_fire(fire_drop, newton_drop,
                                                                    noise, expected):
-    from lmpfiber.lammps.driver import _fire_budget
+    from lmpfiber.engines.lammps.driver import _fire_budget
     assert _fire_budget(500, 540, 20, fire_drop, newton_drop, noise) == expected
 
 
@@ -243,7 +243,7 @@ def test_newton_ladder_budgets_every_rung(network):
 def test_next_rung_skips_the_rungs_already_met(rung, fnorm, expected):
     """Once a rung is reached the ladder tightens it past every rung the state meets, so that
     style has work to do before the next, longer Newton attempt."""
-    from lmpfiber.lammps.driver import _next_rung
+    from lmpfiber.engines.lammps.driver import _next_rung
     assert _next_rung(rung, 3.2e-12, fnorm) == pytest.approx(expected, rel=1e-12)
 
 

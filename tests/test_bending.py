@@ -9,15 +9,14 @@ import numpy as np
 import pytest
 
 from lmpfiber import Box, Network
-from lmpfiber.bending import (FIT_RANGE, bending_triplets, deflection_series, lammps_angle_coeffs,
-                              series_energy)
+from lmpfiber.physics.bending import (FIT_RANGE, bending_triplets, deflection_series, lammps_angle_coeffs, series_energy)
 from lmpfiber.errors import ConvergenceError, ParameterError
 from lmpfiber.io import read_data, write_data
-from lmpfiber.lammps import LammpsShear, Minimizer
-from lmpfiber.lammps.driver import LammpsState
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
+from lmpfiber.engines.lammps.driver import LammpsState
 from lmpfiber.protocol import Protocol, critical_strain, run_bending_sample
-from lmpfiber.reference import ReferenceShear, bending_energy, bending_gradient, deflections
-from lmpfiber.shear import sweep
+from lmpfiber.engines.reference import (ReferenceShear, bending_energy, bending_gradient, deflections)
+from lmpfiber.protocol.quasistatic import sweep
 
 KAPPA = 2.0  # energy x length; the triplet below has l_ijk,0 = 1, so k = 2
 

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from lmpfiber import Box, Network
-from lmpfiber.reference import energy, energy_and_gradient, polish_bonds, stress
-from lmpfiber.reference.chains import ChainTopology, reduce_chains
+from lmpfiber.physics.energy import energy, energy_and_gradient, stress
+from lmpfiber.solvers import polish_bonds
+from lmpfiber.solvers.chains import ChainTopology, reduce_chains
 
 MU = 1.7
 
@@ -172,7 +173,7 @@ def test_expansion_round_off_does_not_grow_with_the_number_of_chains():
     """Inner nodes are placed from sums within their own chain: W = 100, sheared and
     perturbed, their forces stay at the round-off of one chain (a running sum over all 1878
     chains gave 2.9e-12, above the default ftol 3.2e-12 with the junctions' share)."""
-    from lmpfiber.generators import triangular
+    from lmpfiber.models import triangular
     net = triangular(W=100, z=3.3, seed=1)
     box = net.box.with_shear_tilt(0.3 * net.box.lengths[1])
     pos = np.linalg.solve(net.box.matrix, net.positions.T).T @ box.matrix.T
@@ -212,7 +213,7 @@ def test_near_straight_chains_stay_explicit():
 def test_polish_bonds_reduces_only_states_strained_past_rigidity(monkeypatch, diluted12):
     """Near rigidity the found state depends on the path (floppy states most of all): there
     the polish runs on the full network, and on ropes only above the rms strain gate."""
-    import lmpfiber.reference.engine as engine
+    import lmpfiber.solvers.polish as engine
     calls = []
     monkeypatch.setattr(engine, "reduce_chains",
                         lambda *a, **k: calls.append(k) or reduce_chains(*a, **k))

@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 
 from lmpfiber.errors import ParameterError
-from lmpfiber.generators import (MODELS, dilute, generate, merge_collinear, prune_dangling,
-                                 triangular)
-from lmpfiber.network import Box, Network
+from lmpfiber.models import MODELS, dilute, generate, merge_collinear, prune_dangling, triangular
+from lmpfiber.physics.network import Box, Network
 
 W_PHANTOM = 30  # phantomization chains bonds longer than half the box for small W
 

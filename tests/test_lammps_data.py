@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lmpfiber import Box, DataFileError, Network, ParameterError
-from lmpfiber.conventions import MU, harmonic_k
+from lmpfiber.physics.conventions import MU, harmonic_k
 from lmpfiber.io import read_data, write_data
 
 
@@ -323,7 +323,7 @@ def test_mdanalysis_reads_file(net, atom_style, tmp_path):
 # -- LAMMPS -----------------------------------------------------------------------------------
 @pytest.fixture
 def lammps():
-    load = pytest.importorskip("lmpfiber.lammps._load")
+    load = pytest.importorskip("lmpfiber.engines.lammps.library")
     lmp = load.new_instance()
     yield lmp
     lmp.close()

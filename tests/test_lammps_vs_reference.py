@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lmpfiber.lammps import LammpsShear, Minimizer
-from lmpfiber.reference import ReferenceShear
-from lmpfiber.shear import strain_grid, sweep
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
+from lmpfiber.engines.reference import ReferenceShear
+from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 GRID = strain_grid(0.5, 0.05)
 

@@ -9,14 +9,14 @@ import warnings
 import numpy as np
 import pytest
 
-from lmpfiber.bending import bending_triplets
-from lmpfiber.conventions import force_floor
+from lmpfiber.physics.bending import bending_triplets
+from lmpfiber.physics.conventions import force_floor
 from lmpfiber.errors import ParameterError
-from lmpfiber.generators import MODELS, dilute, generate, merge_collinear, mikado
-from lmpfiber.generators.mikado import _crossings
-from lmpfiber.lammps import LammpsShear, Minimizer
-from lmpfiber.reference import ReferenceShear
-from lmpfiber.shear import strain_grid, sweep
+from lmpfiber.models import MODELS, dilute, generate, merge_collinear, mikado
+from lmpfiber.models.mikado import _crossings
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
+from lmpfiber.engines.reference import ReferenceShear
+from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 
 def degree_two_fibers(net) -> np.ndarray:

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from lmpfiber.errors import ParameterError
-from lmpfiber.network import Box, Network
-from lmpfiber.observables import (bond_tensions, differential_nonaffinity, force_histogram,
-                                  force_moments, nonaffine_displacements, participation,
-                                  strained_box)
+from lmpfiber.physics.network import Box, Network
+from lmpfiber.observables.forces import (bond_tensions, force_histogram, force_moments, participation)
+from lmpfiber.observables.nonaffinity import differential_nonaffinity, nonaffine_displacements
+from lmpfiber.physics.shear import strained_box
 
 BOX = Box((10.0, 8.0))
 

@@ -8,15 +8,13 @@ import numpy as np
 import pytest
 
 from lmpfiber.errors import ConvergenceError, ParameterError
-from lmpfiber.generators import MODELS, generate, packing, triangular
-from lmpfiber.generators.packing import (E_JAMMED, F_REL, PHI_TOL, RATIO, _next_phi, _Packer,
-                                         _State, contacts, jam, linear_moduli, remove_rattlers,
-                                         small_diameter)
+from lmpfiber.models import MODELS, generate, packing, triangular
+from lmpfiber.models.packing import (E_JAMMED, F_REL, PHI_TOL, RATIO, _next_phi, _Packer, _State, contacts, jam, linear_moduli, remove_rattlers, small_diameter)
 
-packing_module = importlib.import_module("lmpfiber.generators.packing")
-from lmpfiber.lammps import LammpsShear
-from lmpfiber.reference import ReferenceShear
-from lmpfiber.shear import strain_grid, sweep
+packing_module = importlib.import_module("lmpfiber.models.packing")
+from lmpfiber.engines.lammps import LammpsShear
+from lmpfiber.engines.reference import ReferenceShear
+from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 
 @pytest.fixture(scope="module")

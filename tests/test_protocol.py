@@ -11,16 +11,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lmpfiber.conventions import force_floor
+from lmpfiber.physics.conventions import force_floor
 from lmpfiber.errors import ConvergenceError, MixedCodeWarning, ParameterError
-from lmpfiber.generators import triangular
-from lmpfiber.lammps import LammpsShear, Minimizer
-from lmpfiber.network import Box, Network
-from lmpfiber.observables import strained_box
-from lmpfiber.protocol import (Protocol, critical_modulus, critical_strain, run_bending_sample,
-                               run_sample, interpolated_trial)
-from lmpfiber.reference import ReferenceShear
-from lmpfiber.shear import StepResult, differential_modulus
+from lmpfiber.models import triangular
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
+from lmpfiber.physics.network import Box, Network
+from lmpfiber.physics.shear import strained_box
+from lmpfiber.protocol import (Protocol, critical_modulus, critical_strain, run_bending_sample, run_sample, interpolated_trial)
+from lmpfiber.engines.reference import ReferenceShear
+from lmpfiber.engines.base import StepResult
+from lmpfiber.physics.shear import differential_modulus
 
 
 class Analytic:
@@ -475,12 +475,12 @@ def test_journal_resumes_a_killed_run_with_the_uninterrupted_result(small, tmp_p
 def test_journal_names_the_code_of_each_state(small, tmp_path, monkeypatch):
     """A journal resumed by edited code warns and its table says which code relaxed which
     state; resumed by the same code it does not warn."""
-    import lmpfiber.journal
-    import lmpfiber.protocol
+    import lmpfiber.protocol.runner
+    import lmpfiber.records.journal
     from lmpfiber.provenance import code_digest
     p = Protocol(bisections=6, excess_min=1e-3)
     path = tmp_path / "run.journal"
-    for module in (lmpfiber.journal, lmpfiber.protocol):
+    for module in (lmpfiber.records.journal, lmpfiber.protocol.runner):
         monkeypatch.setattr(module, "code_digest", lambda: "0123456789ab")
     with pytest.raises(_Killed):
         run_sample(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(9))
@@ -500,10 +500,10 @@ def test_journal_names_the_code_of_each_state(small, tmp_path, monkeypatch):
     _same_tables(resumed.table, again.table)
 
 
-def test_code_digest_follows_the_source(tmp_path):
+def test_code_digest_follows_the_code_not_its_documentation(tmp_path):
     """The digest is the same for the editable layout (decks beside the package) and a
-    wheel's (decks inside it), ignores hidden files (an editor's dangling lock link), and
-    changes with any source or deck edit."""
+    wheel's (decks inside it), ignores hidden files (an editor's dangling lock link), comments
+    and docstrings, and changes with any code or deck command edit."""
     import shutil
 
     from lmpfiber.provenance import code_digest, code_folders, source_digest
@@ -518,14 +518,20 @@ def test_code_digest_follows_the_source(tmp_path):
              (tmp_path / "b" / "lmpfiber" / "templates", "*.lmp")]
     first = source_digest(editable)
     assert first == code_digest() == source_digest(wheel)
-    (tmp_path / "a" / "lmpfiber" / ".#shear.py").symlink_to("nobody@host.1234")
+    (tmp_path / "a" / "lmpfiber" / ".#errors.py").symlink_to("nobody@host.1234")
     assert source_digest(editable) == first
-    with open(tmp_path / "a" / "lmpfiber" / "shear.py", "a") as f:
-        f.write("# an edit\n")
+    errors = tmp_path / "a" / "lmpfiber" / "errors.py"
+    text = errors.read_text()
+    errors.write_text(text.replace('"""Base class of all lmpfiber errors."""',
+                                   '"""Base class of all errors (reworded)."""  # a comment')
+                      + "\n# a comment at the end\n")
+    step = tmp_path / "a" / "templates" / "step.lmp"
+    step.write_text("# a comment line\n" + step.read_text().replace("\n", "   # note\n", 1))
+    assert source_digest(editable) == first
+    errors.write_text(text + "\nLIMIT = 1\n")
     edited = source_digest(editable)
     assert edited != first
-    with open(tmp_path / "a" / "templates" / "step.lmp", "a") as f:
-        f.write("# an edit\n")
+    step.write_text(step.read_text() + "print done\n")
     assert source_digest(editable) not in (first, edited)
 
 
@@ -705,10 +711,10 @@ class _Bar:
 @pytest.mark.parametrize("search, stuck", [("bisection", {}), ("interpolated", {}),
                                            ("bisection", dict(unconverged={9: 3}, stalled=1e-6))])
 def test_progress_bar_ends_full(small, search, stuck):
-    """The CLI's bar (``lmpfiber.cli._show``) starts from ``bisections`` trials per direction:
+    """The CLI's bar (``lmpfiber.cli.main._show``) starts from ``bisections`` trials per direction:
     bracketing steps add to its total, and the trials a direction does not use (an
     interpolated search, a bisection stop) leave it, so that it ends at its total."""
-    from lmpfiber.cli import _show
+    from lmpfiber.cli.main import _show
     p = Protocol(bisections=6, excess_min=1e-3, search=search)
     bar = _Bar(1 + 2 * (p.bisections + len(p.excess_strains())))
     run = run_sample(Analytic(small, 0.05, 0.1, **stuck), p, on_step=_show(bar, p.bisections))

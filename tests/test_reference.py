@@ -8,9 +8,11 @@ import scipy.optimize as so
 import scipy.sparse as sp
 
 from lmpfiber import Box, Network, ParameterError
-from lmpfiber.reference import (ReferenceShear, energy, energy_and_gradient, energy_change,
-                                gradient, hessian, newton_polish, objective, stress)
-from lmpfiber.shear import sweep
+from lmpfiber.engines.reference import ReferenceShear, objective
+from lmpfiber.physics.energy import (energy, energy_and_gradient, energy_change, gradient, hessian,
+                                     stress)
+from lmpfiber.solvers import newton_polish
+from lmpfiber.protocol.quasistatic import sweep
 
 SQRT3 = np.sqrt(3.0)
 VOIGT_INDEX = {(0, 0): 0, (1, 1): 1, (2, 2): 2, (0, 1): 3, (0, 2): 4, (1, 2): 5}
@@ -293,7 +295,7 @@ def test_newton_polish_leaves_a_saddle():
 def test_stall_test_reads_the_pace_of_its_last_window():
     """Stalled: the iterations left at the last window's pace lower E by less than gain x |E|,
     and the force norm has not reached a new low in that window."""
-    from lmpfiber.reference.engine import _STALL_WINDOW as w, _stalled
+    from lmpfiber.solvers.trust_region import STALL_WINDOW as w, _stalled
     steady = list(np.arange(2 * w + 1) * 1e-3)  # 1e-3 per iteration
     assert not _stalled(steady, 1.0, 500, w, 1e-3)
     assert _stalled(steady, 1.0, 500, w, 1.0)  # 500 left at 1e-3 / iteration: 0.5 < 1.0
@@ -324,16 +326,18 @@ def _tilted_trough(c: float):
 def test_newton_polish_stops_when_stalled_and_not_before():
     """On a trough with a constant pace the polish runs to maxiter without ``stall`` and stops
     "stalled" with a gain the rest of the budget cannot reach; so does a diluted lattice that
-    does not converge in 1000 iterations, while one that converges in 703 (reaching new force
-    lows) is the same with and without ``stall``."""
-    from lmpfiber.reference.engine import _STALL_WINDOW
+    does not converge in 1000 iterations. One that converges in ~700 is the same with and
+    without ``stall`` while it reaches new force lows; where its force norm rests for a
+    window first (the iterations depend on the BLAS: on one machine 703 iterations, the same
+    with ``stall``; on another 670, stalled at 603), the cut comes after two windows."""
+    from lmpfiber.solvers.trust_region import STALL_WINDOW
     fun, hess, change = _tilted_trough(1e-3)
     x0 = np.array([0.0, 0.0, 1e3, 0.5])
     options = dict(dim=2, gtol=1e-14, maxiter=400, shift_floor=1e-12, radius=0.1)
     x, iterations, _, stop = newton_polish(x0, fun, hess, change, **options)
     assert (iterations, stop) == (400, "max iterations")
     x, iterations, _, stop = newton_polish(x0, fun, hess, change, stall=1.0, **options)
-    assert stop == "stalled" and _STALL_WINDOW < iterations < 400 and fun(x)[0] < fun(x0)[0]
+    assert stop == "stalled" and STALL_WINDOW < iterations < 400 and fun(x)[0] < fun(x0)[0]
 
     def perturbed(W, keep, seed):
         net = diluted_lattice(W, keep, seed)
@@ -343,19 +347,22 @@ def test_newton_polish_stops_when_stalled_and_not_before():
     net, x0 = perturbed(8, 0.7, 0)
     assert polish(net, x0, maxiter=1000)[1:] == (1000, 1001, "max iterations")
     x, iterations, _, stop = polish(net, x0, maxiter=1000, stall=1e-3)
-    assert stop == "stalled" and 2 * _STALL_WINDOW <= iterations < 1000
+    assert stop == "stalled" and 2 * STALL_WINDOW <= iterations < 1000
     net, x0 = perturbed(10, 0.65, 2)
     plain = polish(net, x0, maxiter=2000)
     stalled = polish(net, x0, maxiter=2000, stall=1e-3)
-    assert plain[1:] == (703, 704, "max force < gtol")
-    assert stalled[1:] == plain[1:] and np.array_equal(stalled[0], plain[0])
+    assert plain[3] == "max force < gtol" and 4 * STALL_WINDOW < plain[1] < 1000
+    if stalled[3] == "stalled":
+        assert 2 * STALL_WINDOW <= stalled[1] < plain[1]
+    else:
+        assert stalled[1:] == plain[1:] and np.array_equal(stalled[0], plain[0])
 
 
 def test_shifted_hessian_inertia_and_solve():
     """H + s I factored by L D L^T: None exactly when it is not positive definite; the solve
     matches a dense one; the smallest positive definite shift is floor 8^k; a Hessian of the
     same network reuses the analysis of the pattern."""
-    from lmpfiber.reference.engine import _ShiftedHessian
+    from lmpfiber.solvers.factorization import ShiftedHessian
     n = 8  # a straight chain compressed by 10 %: a saddle (as above)
     pos = np.stack([np.arange(n, dtype=float), np.zeros(n)], 1)
     net = Network(pos, Box((float(n), float(n))), np.stack([np.arange(n), (np.arange(n) + 1) % n], 1),
@@ -364,7 +371,7 @@ def test_shifted_hessian_inertia_and_solve():
     dense = h.toarray()
     lowest = np.linalg.eigvalsh(dense).min()
     assert lowest < -0.05
-    shifted = _ShiftedHessian(h, 1e-6)
+    shifted = ShiftedHessian(h, 1e-6)
     assert shifted.factor(-lowest * 0.99) is None
     solve = shifted.factor(-lowest * 1.01)
     b = np.random.default_rng(1).standard_normal(h.shape[0])
@@ -373,7 +380,7 @@ def test_shifted_hessian_inertia_and_solve():
     shift, _ = shifted.positive_definite()
     k = np.log(shift / 1e-6) / np.log(8.0)
     assert k == pytest.approx(round(k)) and shift > -lowest >= shift / 8
-    again = _ShiftedHessian(2 * h, 1e-6)  # same pattern
+    again = ShiftedHessian(2 * h, 1e-6)  # same pattern
     assert again._ldl is shifted._ldl and again.factor(-2 * lowest * 1.01) is not None
 
 
@@ -381,7 +388,7 @@ def test_shifted_hessian_keeps_its_factorizations_valid():
     """Factorizations share two solver slots per pattern: the positive definite one survives
     other shifts, and a solver overwritten by another Hessian of the same pattern is made
     again, so every solve is that of its own matrix."""
-    from lmpfiber.reference.engine import _ShiftedHessian
+    from lmpfiber.solvers.factorization import ShiftedHessian
     net = random_network(2, seed=5)
     x = net.positions
     rng = np.random.default_rng(6)
@@ -391,7 +398,7 @@ def test_shifted_hessian_keeps_its_factorizations_valid():
     def exact(h, s):
         return np.linalg.solve(h.toarray() + s * np.eye(len(b)), b)
 
-    a, c = (_ShiftedHessian(h, 1e-3) for h in hs)
+    a, c = (ShiftedHessian(h, 1e-3) for h in hs)
     assert a._ldl is c._ldl
     shift_a, _ = a.positive_definite()
     for s in (shift_a * 3, shift_a * 7):  # other shifts of a: its pd factorization stays
@@ -409,8 +416,8 @@ def test_hessian_pattern_is_fixed_and_stores_the_diagonal():
     """Every Hessian of a network has one CSR pattern, with each diagonal entry stored (also
     the explicit zeros of a bond along x and of a node without bonds), so the factorization's
     analysis is reused; a matrix missing diagonal entries is factored too."""
-    from lmpfiber.reference.energy import HessianPattern
-    from lmpfiber.reference.engine import _ShiftedHessian
+    from lmpfiber.physics.energy import HessianPattern
+    from lmpfiber.solvers.factorization import ShiftedHessian
     pos = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.8], [2.0, 2.0]])  # node 3 has no bonds
     net = Network(pos, Box((4.0, 4.0)), np.array([[0, 1], [1, 2], [2, 0]]), np.ones(3))
     pattern = HessianPattern(4, 2, net.bonds)
@@ -425,7 +432,7 @@ def test_hessian_pattern_is_fixed_and_stores_the_diagonal():
     assert np.array_equal(pattern(np.zeros((3, 2, 2))).indptr, hs[0].indptr)
     dense = hs[1].toarray()
     sparse_missing = sp.csr_matrix(dense)  # zeros dropped: node 3's diagonal is missing
-    solve = _ShiftedHessian(sparse_missing, 1e-3).factor(1.0)
+    solve = ShiftedHessian(sparse_missing, 1e-3).factor(1.0)
     b = np.arange(8.0)
     np.testing.assert_allclose(solve(b), np.linalg.solve(dense + np.eye(8), b), rtol=1e-10)
 
@@ -435,7 +442,7 @@ def test_shifted_hessian_of_other_patterns_duplicates_and_zero_pivots():
     correctly; duplicate CSR entries are summed; a first factorization meeting a zero pivot
     (qdldl's analysis raises) is analysed on a safe matrix and then reports no positive
     definiteness, the next shift is factored."""
-    from lmpfiber.reference import engine
+    from lmpfiber.solvers import factorization, trust_region
     rng = np.random.default_rng(7)
     b = rng.standard_normal(6)
     dense = [np.diag([2.0, 3, 4, 5, 6, 7]), np.diag([2.0, 3, 4, 5, 6, 7])]
@@ -443,20 +450,20 @@ def test_shifted_hessian_of_other_patterns_duplicates_and_zero_pivots():
     dense[1][1, 2] = dense[1][2, 1] = -1.5
     for _ in range(2):  # alternate the two patterns
         for d in dense:
-            solve = engine._ShiftedHessian(sp.csr_matrix(d), 1e-6).factor(0.1)
+            solve = factorization.ShiftedHessian(sp.csr_matrix(d), 1e-6).factor(0.1)
             np.testing.assert_allclose(solve(b), np.linalg.solve(d + 0.1 * np.eye(6), b), rtol=1e-12)
     rows, cols = np.nonzero(dense[1])
     counts = np.bincount(rows, minlength=6)  # every entry stored twice, as two halves
     halves = sp.csr_matrix((dense[1][rows, cols].repeat(2) / 2, cols.repeat(2),
                             np.r_[0, np.cumsum(2 * counts)]), shape=(6, 6))
     assert halves.nnz == 2 * len(rows)
-    shifted = engine._ShiftedHessian(halves, 1e-6)
+    shifted = factorization.ShiftedHessian(halves, 1e-6)
     for s in (0.1, 0.7):
         np.testing.assert_allclose(shifted.factor(s)(b), np.linalg.solve(dense[1] + s * np.eye(6), b),
                                    rtol=1e-12)
-    engine._Factorizations._cache.last = None  # a fresh analysis, of a matrix with a zero pivot
+    factorization.Factorizations._cache.last = None  # a fresh analysis, of a matrix with a zero pivot
     swap = sp.csr_matrix(np.array([[0.0, 1.0], [1.0, 0.0]]))
-    shifted = engine._ShiftedHessian(swap, 1e-6)
+    shifted = factorization.ShiftedHessian(swap, 1e-6)
     assert shifted.factor(0.0) is None
     np.testing.assert_allclose(shifted.factor(2.0)(np.array([1.0, 2.0])),
                                np.linalg.solve([[2.0, 1.0], [1.0, 2.0]], [1.0, 2.0]), rtol=1e-12)
@@ -479,7 +486,7 @@ def test_trust_region_step_from_a_hint(hint):
     more off) when it was corrected from a factorization. A hint that fits (the shift of the
     last step) costs at most one factorization; one below the positive definite range or far
     above is factored first."""
-    from lmpfiber.reference import engine
+    from lmpfiber.solvers import factorization, trust_region
     n = 8  # a compressed chain, bent a little (a saddle, as above)
     pos = np.stack([np.arange(n, dtype=float), np.zeros(n)], 1)
     pos += 0.05 * np.random.default_rng(3).standard_normal(pos.shape)
@@ -491,19 +498,19 @@ def test_trust_region_step_from_a_hint(hint):
     eigenvalues = np.linalg.eigvalsh(dense)
     assert eigenvalues.min() < -0.01
     delta = 0.05
-    shifted = engine._ShiftedHessian(h, 1e-9)
-    _, fit_shift = engine._trust_region_step(shifted, g, delta, 2)
+    shifted = factorization.ShiftedHessian(h, 1e-9)
+    _, fit_shift = trust_region._trust_region_step(shifted, g, delta, 2)
     start = {None: None, "below": -0.5 * eigenvalues.min(), "fit": fit_shift,
              "above": 1e3}[hint]
     if hint != "fit":  # a new Hessian: nothing known about it
-        shifted = engine._ShiftedHessian(h, 1e-9)
+        shifted = factorization.ShiftedHessian(h, 1e-9)
     calls = []
     factor = shifted._factor
     shifted._factor = lambda s: calls.append(s) or factor(s)
-    step, shift = engine._trust_region_step(shifted, g, delta, 2, start)
+    step, shift = trust_region._trust_region_step(shifted, g, delta, 2, start)
     size = np.linalg.norm(step)
     assert 0.7 * delta <= size <= 1.1 * delta
-    assert eigenvalues.min() + engine._ShiftedHessian(h, 1e-9).start(shift)[0] > 0
+    assert eigenvalues.min() + factorization.ShiftedHessian(h, 1e-9).start(shift)[0] > 0
     model, cauchy = _model_and_cauchy(dense, g, step)
     assert model <= 0.5 * cauchy < 0
 
@@ -530,19 +537,19 @@ def test_trust_region_step_hard_case(hint):
     by at least half the Cauchy decrease; the shift handed on (from a correction downwards it
     may be below the positive definite range) starts the next step at a positive definite
     shift."""
-    from lmpfiber.reference import engine
+    from lmpfiber.solvers import factorization, trust_region
     rng = np.random.default_rng(0)
     n = 5  # dim 1: the uniform vector is the translation, a zero mode of H
     q, _ = np.linalg.qr(np.column_stack([np.ones(n), rng.standard_normal((n, n - 1))]))
     h = q[:, 1:] @ np.diag([-1.0, 0.5, 1.0, 2.0]) @ q[:, 1:].T
     g = q[:, 1:] @ np.array([1e-6, 0.3, 0.2, 0.1])
     delta = 0.3
-    shifted = engine._ShiftedHessian(sp.csr_matrix(h), 1e-9)
-    step, shift = engine._trust_region_step(shifted, g, delta, 1, hint)
+    shifted = factorization.ShiftedHessian(sp.csr_matrix(h), 1e-9)
+    step, shift = trust_region._trust_region_step(shifted, g, delta, 1, hint)
     assert np.linalg.norm(step) <= 1.1 * delta
     model, cauchy = _model_and_cauchy(h, g, step)
     assert model <= 0.5 * cauchy < 0
-    again, _ = engine._ShiftedHessian(sp.csr_matrix(h), 1e-9).start(shift)
+    again, _ = factorization.ShiftedHessian(sp.csr_matrix(h), 1e-9).start(shift)
     assert again > 1.0
 
 

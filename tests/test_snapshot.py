@@ -7,9 +7,9 @@ import pytest
 
 from lmpfiber.cli import main
 from lmpfiber.errors import ParameterError
-from lmpfiber.generators import mikado, triangular, voronoi
-from lmpfiber.network import Box, Network
-from lmpfiber.snapshot import bond_length_distribution, periodic_segments, snapshot
+from lmpfiber.models import mikado, triangular, voronoi
+from lmpfiber.physics.network import Box, Network
+from lmpfiber.analysis.snapshot import bond_length_distribution, periodic_segments, snapshot
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

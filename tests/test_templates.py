@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from lmpfiber.io import write_data
-from lmpfiber.lammps import LammpsShear, template_dir
-from lmpfiber.shear import strain_grid, sweep
+from lmpfiber.engines.lammps import LammpsShear, template_dir
+from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 
 def lmp_executable() -> str:

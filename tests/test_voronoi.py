@@ -9,10 +9,10 @@ import pytest
 from scipy.spatial import cKDTree
 
 from lmpfiber.errors import ParameterError
-from lmpfiber.generators import MODELS, generate, voronoi
-from lmpfiber.lammps import LammpsShear
-from lmpfiber.reference import ReferenceShear
-from lmpfiber.shear import strain_grid, sweep
+from lmpfiber.models import MODELS, generate, voronoi
+from lmpfiber.engines.lammps import LammpsShear
+from lmpfiber.engines.reference import ReferenceShear
+from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 
 def seeds(W: float, seed: int) -> np.ndarray:

@@ -12,7 +12,7 @@ write -> read -> write is byte-identical)::
     Masses / Bond Coeffs # harmonic / Atoms # bond / Bonds
 
 * One bond type per distinct rest length (exact float equality), numbered by increasing l0,
-  with ``K = mu / (2 l0)`` and ``r0 = l0`` (:func:`~lmpfiber.conventions.harmonic_k`).
+  with ``K = mu / (2 l0)`` and ``r0 = l0`` (:func:`~lmpfiber.physics.conventions.harmonic_k`).
 * Each bond's fiber id is a trailing comment on its Bonds line (``1 2 5 6 # fiber 3``); bonds of
   no fiber have none. LAMMPS and MDAnalysis both ignore everything after ``#``.
 * When ``xlo + L`` does not give back ``L`` exactly on subtraction, the box line carries the
@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..conventions import harmonic_k
+from ..physics.conventions import harmonic_k
 from ..errors import DataFileError, ParameterError, check_range
-from ..bending import TERMS_PER_ANGLE, bending_triplets, lammps_angle_coeffs
-from ..network import NO_FIBER, Box, Network
+from ..physics.bending import TERMS_PER_ANGLE, bending_triplets, lammps_angle_coeffs
+from ..physics.network import NO_FIBER, Box, Network
 from .atomic import write_text_atomic
 
 __all__ = ["read_data", "write_data"]
@@ -71,7 +71,7 @@ def _box_line(lo: float, length: float, key: str) -> str:
 
 
 def _angle_sections(network: Network, kappa: float) -> tuple[list[str], list[str], int, int]:
-    """Angle Coeffs and Angles lines of the bending series (lmpfiber.bending), counts."""
+    """Angle Coeffs and Angles lines of the bending series (lmpfiber.physics.bending), counts."""
     triplets, l_ijk = bending_triplets(network)
     groups, group_of = np.unique(l_ijk, return_inverse=True)
     coeffs, n_terms = [], TERMS_PER_ANGLE
@@ -126,7 +126,7 @@ def write_data(network: Network, path: str | os.PathLike, *, mu: float = 1.0,
 
     ``mu`` is the bond stretching modulus (K = mu / (2 l0)); ``title`` is the first line.
     With ``kappa`` > 0 (bending rigidity, energy x length) the file is for ``atom_style angle``
-    and carries the bending series of :mod:`lmpfiber.bending` (``angle_style hybrid fourier
+    and carries the bending series of :mod:`lmpfiber.physics.bending` (``angle_style hybrid fourier
     cosine/periodic``) on every pair of consecutive fiber bonds. The file is written to a temporary file in the same directory and renamed over ``path``,
     so readers never see a partial file.
     """

@@ -1,0 +1,1 @@
+"""Post-processing: figures of sample records and pictures of networks (no LAMMPS needed)."""

@@ -1,0 +1,5 @@
+"""Command line: a thin argparse layer over the library."""
+
+from .main import main
+
+__all__ = ["main"]

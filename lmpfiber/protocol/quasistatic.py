@@ -1,0 +1,40 @@
+"""Plain quasi-static simple shear: relax at each strain of a grid, one table row per step."""
+
+from __future__ import annotations
+
+from typing import Any, Iterable
+
+import numpy as np
+import pandas as pd
+
+from ..engines.base import ShearEngine
+from ..physics.conventions import shear_component
+from ..physics.shear import differential_modulus
+
+
+def sweep(engine: ShearEngine, gammas: Iterable[float], *, relax_first: bool = True,
+          progress: Any = None) -> pd.DataFrame:
+    """Quasi-static shear through ``gammas`` (in the order given); one table row per step.
+
+    Columns: gamma, energy, sigma_xx ... sigma_yz, K (shear component of the engine's
+    dimension, see :func:`differential_modulus`), iterations, evaluations, fnorm, fmax, stop,
+    converged. When ``relax_first`` the starting strain is relaxed and recorded first.
+    """
+    rows = []
+    if relax_first:
+        rows.append(engine.relax().as_row())
+    for g in gammas:
+        rows.append(engine.step_to(float(g)).as_row())
+        if progress is not None:
+            progress(rows[-1])
+    table = pd.DataFrame(rows)
+    comp = shear_component(engine.network.dim)
+    table.insert(table.columns.get_loc("iterations"), "K",
+                 differential_modulus(table["gamma"].to_numpy(), table[f"sigma_{comp}"].to_numpy()))
+    return table
+
+
+def strain_grid(gamma_max: float, dgamma: float) -> np.ndarray:
+    """Uniform strain steps dgamma, 2 dgamma, ... up to gamma_max (sign of gamma_max kept)."""
+    n = int(np.floor(abs(gamma_max) / dgamma + 1e-9))
+    return np.sign(gamma_max) * dgamma * np.arange(1, n + 1)

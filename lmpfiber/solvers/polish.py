@@ -1,0 +1,72 @@
+"""The Newton polish of a central-force network: :func:`newton_polish` on the bond energy,
+with chains of 2-coordinated nodes as ropes far past rigidity (:mod:`.chains`)."""
+
+from __future__ import annotations
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from ..errors import check_integer, check_range
+from ..physics.conventions import MU
+from ..physics.energy import bond_objective
+from ..physics.network import Box, Network
+from .chains import reduce_chains
+from .trust_region import newton_polish
+
+#: :func:`polish_bonds` reduces chains to ropes above this rms bond strain, and leaves explicit
+#: the chains whose end-to-end distance is within ``_ROPE_STRAIGHT`` of their contour.
+_ROPE_STRAIN, _ROPE_STRAIGHT = 1e-3, 1e-2
+#: Shift floor, in units of the stiffest bond mu / l0_min; regularizes the floppy modes.
+SHIFT_FLOOR = 1e-12
+
+
+def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float = MU,
+                 ftol: float, maxiter: int = 100, stall: float | None = None
+                 ) -> tuple[np.ndarray, int, int, str]:
+    """:func:`newton_polish` of a central-force network at fixed ``box`` from ``positions``
+    (N, dim) until the 2-norm of the global force vector is below ``ftol`` (force units, the
+    LAMMPS ``minimize`` criterion); returns (positions (N, dim), iterations, evaluations, stop).
+    Used by the LAMMPS engine (``Minimizer(polish="newton")``) on positions gathered from it.
+
+    A state strained well past rigidity (rms bond strain sqrt(2 E / (mu sum l0)) above
+    ``_ROPE_STRAIN``) is polished with its chains of 2-coordinated nodes reduced to ropes
+    (:mod:`.chains`, those near their contour left explicit), then the chains' inner nodes
+    are put back at their minima: W = 100, a sweep state (-1, gamma = -0.5595, rms strain
+    0.04) that FIRE and the full-network Newton drained for 326 s (533k iterations) through
+    chains about to buckle took 5 iterations (0.2 s) from force 1e-9 (in the ladder: 7106
+    FIRE and Newton iterations, 1.7 s). A chain the expansion cannot lay out (a slack chain
+    of unequal bonds, :meth:`.chains.ChainReduction.expand`) hands the rest of the iteration
+    budget to the full network, from the expanded state. Near gamma_c the found
+    state depends on the path, and there the reduction changes it: with ropes at every state
+    the W = 50 -1 bisection ended on another floppy state at one trial (rigid for plain FIRE
+    and the full-network ladder) and gamma_c moved by 6.4e-6 relative; so states nearer
+    rigidity, all floppy ones among them, are polished on the full network
+    (``benchmarks/results/near_critical.md``, session 13). ``stall``: as in
+    :func:`newton_polish`."""
+    check_range("ftol", float(ftol), 0.0, lo_open=True)
+    maxiter = check_integer("maxiter", maxiter, 1)
+    if stall is not None:
+        check_range("stall", float(stall), 0.0, lo_open=True)
+    x0 = np.asarray(positions, dtype=float)
+    l0 = network.rest_lengths
+    options = dict(dim=network.dim, gtol=float(ftol), maxiter=maxiter,
+                   shift_floor=SHIFT_FLOOR * mu / float(l0.min(initial=np.inf)),
+                   radius=0.1 * float(l0.min(initial=np.inf)), order_norm=2, stall=stall)
+    full = bond_objective(network, box, mu)
+    strained = full[0](x0.ravel())[0] > 0.5 * mu * _ROPE_STRAIN ** 2 * float(l0.sum())
+    iterations, evaluations, stop = 0, 1, ""
+    with threadpool_limits(limits=1, user_api="blas"):
+        if strained:
+            reduced = reduce_chains(network, x0, box, straight=_ROPE_STRAIGHT)
+            x, iterations, evals, stop = newton_polish(reduced.x, *reduced.objective(mu),
+                                                       **options)
+            x0, unlaid = reduced.expand(x)
+            evaluations += evals
+            if unlaid == 0 or iterations >= maxiter:
+                return x0, iterations, evaluations, stop
+            # a slack chain of unequal bonds whose arc was not found: on all nodes from there
+            stop = f"ropes ({iterations} it, {unlaid} chains not laid out): {stop}; then "
+            options["maxiter"] = maxiter - iterations
+        x, more, evals, last = newton_polish(x0.ravel(), *full, **options)
+    return (x.reshape(network.n_nodes, network.dim), iterations + more, evaluations + evals,
+            stop + last)
