@@ -90,8 +90,8 @@ def run(net, name: str, protocol: Protocol) -> dict:
     t0, c0 = time.perf_counter(), time.process_time()
     settings = minimizer(name)
     made = {"code": code_digest(),
-            "newton": [getattr(settings, k)
-                       for k in ("newton_first", "newton_maxiter", "newton_after")]}
+            "newton": [getattr(settings.ladder, k)
+                       for k in ("first_cap", "max_cap", "style_budget")]}
     try:
         with LammpsShear(net, minimizer=settings) as sim:
             r = critical_strain(sim, protocol, on_step=rows.append)
@@ -253,7 +253,7 @@ def main() -> None:
     RESULTS.mkdir(exist_ok=True)
     cache_path = RESULTS / "accuracy_vs_cost.json"
     cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
-    protocol = Protocol(bisections=args.bisections)
+    protocol = Protocol(bisections=args.bisections, settle=None)  # every trial converges
     jobs = [(str(W), lambda W=W: triangular(W=W, z=3.3, seed=args.seed), args.strategies)
             for W in args.W]
     jobs += [(m, lambda m=m: generate(seed=1, **MODELS[m]), args.model_strategies)

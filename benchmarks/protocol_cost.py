@@ -32,10 +32,11 @@ import sys
 import time
 from pathlib import Path
 
-from lmpfiber.cli import parse_settle
+from lmpfiber.cli.options import settle_value
 from lmpfiber.models import triangular
 from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol import PHASES, SEARCHES, Protocol, run_sample
+from lmpfiber.solvers.ladder import NewtonLadder
 
 
 def _logger(c0: float):
@@ -84,14 +85,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--min", dest="style", default="fire")
     ap.add_argument("--polish", default="newton", help="Minimizer.polish ('none': off)")
-    ap.add_argument("--settle", type=parse_settle, default=None,
+    ap.add_argument("--settle", type=settle_value, default=None,
                     help="Protocol.settle, a number or 'off' (default off)")
     ap.add_argument("--search", choices=SEARCHES, default="bisection",
                     help="Protocol.search: trial placement in the bracket (default bisection)")
     ap.add_argument("--bisections", type=int, default=Protocol().bisections,
                     help="Protocol.bisections (default %(default)s, the paper's)")
-    ap.add_argument("--newton-maxiter", type=int, default=Minimizer().newton_maxiter)
-    ap.add_argument("--newton-after", type=int, default=Minimizer().newton_after)
+    ap.add_argument("--newton-maxiter", type=int, default=NewtonLadder().max_cap)
+    ap.add_argument("--newton-after", type=int, default=NewtonLadder().style_budget)
     ap.add_argument("--log", action="store_true", help="one line per relaxed state on stderr")
     ap.add_argument("--bracketing-only", action="store_true",
                     help="stop at the first rigid bracketing state (of --direction, default +1)")
@@ -108,7 +109,8 @@ def main(argv: list[str] | None = None) -> None:
         ap.error("--keep-journal needs --journal DIR")
     protocol = Protocol(settle=args.settle, search=args.search, bisections=args.bisections)
     minimizer = Minimizer(style=args.style, polish=None if args.polish == "none" else args.polish,
-                          newton_maxiter=args.newton_maxiter, newton_after=args.newton_after)
+                          ladder=NewtonLadder(max_cap=args.newton_maxiter,
+                                              style_budget=args.newton_after))
     print(f"protocol: {protocol}; minimizer: {minimizer}; z = {args.z}, seed = {args.seed}\n")
     if args.bracketing_only:
         print("| W | nodes | bonds | ftol | wall (s) | CPU (s) | floppy steps | first rigid gamma "
@@ -134,7 +136,7 @@ def main(argv: list[str] | None = None) -> None:
                                 + ("" if args.search == "bisection" else f"_{args.search}")
                                 + ("" if args.bisections == Protocol().bisections
                                    else f"_b{args.bisections}")
-                                + ("" if args.newton_after == Minimizer().newton_after
+                                + ("" if args.newton_after == NewtonLadder().style_budget
                                    else f"_na{args.newton_after}")
                                 + ".journal"))
             run = run_sample(sim, protocol, on_step=_logger(c0) if args.log else None,

@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--settle", type=float, default=0.25)
     ap.add_argument("--margin", type=float, default=1000.0)
     args = ap.parse_args(argv)
-    full = Protocol()
+    full = Protocol(settle=None)
     fast = Protocol(settle=args.settle, settle_margin=args.margin)
     print(f"settle = {args.settle:g}, settle_margin = {args.margin:g}; triangular z = 3.3, "
           "direction +, FIRE + Newton polish\n")

@@ -111,7 +111,7 @@ def main() -> None:
     ap.add_argument("--per-decade", type=int, nargs="+", default=[4, 16, 32])
     ap.add_argument("--dgamma", type=float, nargs="+", default=[0.005, 0.02])
     args = ap.parse_args()
-    base = Protocol(excess_max=EXCESS[-1])
+    base = Protocol(excess_max=EXCESS[-1], settle=None)
     net = triangular(W=args.W, z=3.3, seed=args.seed)
     path = RESULTS / "sweep_accuracy.json"
     cache = json.loads(path.read_text()) if path.exists() else {}

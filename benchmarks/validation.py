@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lmpfiber.cli import CLI_SETTLE, parse_settle
+from lmpfiber.cli.options import settle_value
+from lmpfiber.protocol import preset
 
 STORE = Path(__file__).parent / "results" / "validation"
 
@@ -41,7 +42,7 @@ def one(W: int, seed: int, settle: float | None, store: Path) -> dict:
     with LammpsShear(net, minimizer=minimizer) as sim:
         result = critical_strain(sim, protocol, journal=store / f"W{W}_seed{seed}.journal")
     return {"W": W, "seed": seed, "z": net.z, "rho": net.length_density,
-            "settle": settle, "newton_maxiter": minimizer.newton_maxiter,
+            "settle": settle, "newton_maxiter": minimizer.ladder.max_cap,
             "cpu_seconds": time.process_time() - c0, **result.as_dict()}
 
 
@@ -81,7 +82,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--W", type=int, default=50)
     ap.add_argument("--seeds", type=int, nargs="*", default=list(range(1, 11)))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--settle", type=parse_settle, default=CLI_SETTLE)
+    ap.add_argument("--settle", type=settle_value, default=preset("paper").protocol.settle)
     ap.add_argument("--store", type=Path, default=STORE,
                     help=f"folder of the seed records (default {STORE})")
     args = ap.parse_args(argv)

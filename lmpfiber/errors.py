@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Iterable
 
 
 class LmpfiberError(Exception):
@@ -60,3 +60,17 @@ def check_integer(name: str, value: Any, lo: int) -> int:
     if isinstance(value, bool) or int(value) != value or value < lo:
         raise ParameterError(name, f"must be an integer >= {lo}, got {value!r}")
     return int(value)
+
+
+def check_choice(name: str, value: Any, choices: Iterable[Any], what: str | None = None) -> Any:
+    """Return ``value`` if it is one of ``choices``, else raise :class:`ParameterError`
+    ("unknown <what> ...; choose from ...", ``what`` defaulting to ``name``)."""
+    choices = tuple(choices)
+    try:
+        known = value in choices
+    except TypeError:  # unhashable
+        known = False
+    if not known:
+        raise ParameterError(name, f"unknown {what or name} {value!r}; choose from "
+                                   f"{', '.join(sorted(map(str, choices)))}")
+    return value

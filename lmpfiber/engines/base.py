@@ -8,7 +8,7 @@ and relaxes it. Everything built on top (sweeps, bisection) talks to engines onl
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -44,6 +44,13 @@ class StepResult:
     def sigma(self, component: str) -> float:
         """One stress component by name, e.g. ``"xy"``."""
         return self.stress[VOIGT.index(component)]
+
+    def followed_by(self, then: "StepResult", label: str = "then") -> "StepResult":
+        """``then`` with this step's iterations, evaluations and stop chain prepended: the
+        record of one relaxation continued by another (``label`` names the second)."""
+        return replace(then, iterations=self.iterations + then.iterations,
+                       evaluations=self.evaluations + then.evaluations,
+                       stop=f"{self.stop}; {label}: {then.stop}")
 
     def as_row(self) -> dict[str, Any]:
         row = asdict(self)

@@ -1,5 +1,6 @@
 """Jobs: one sample assembled from its parts (generate, relax, record)."""
 
 from .metadata import bending_metadata, sample_metadata
+from .sample import SampleJob, SampleResult
 
-__all__ = ["sample_metadata", "bending_metadata"]
+__all__ = ["SampleJob", "SampleResult", "sample_metadata", "bending_metadata"]

@@ -1,35 +1,24 @@
-"""Network generators and the model registry.
+"""Network models: one module per model, each registering its generator (:mod:`.registry`).
 
 Every generator is a pure, keyword-only function ``model(*, W, seed, ...) -> Network``; the same
-arguments give an identical network.
+arguments give an identical network. Every module of this package is imported here, so a
+model registers itself by being a module of it.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+import importlib
+import pkgutil
 
-from ..errors import ParameterError
-from ..physics.network import Network
 from .dilution import dilute, merge_collinear, prune_dangling
 from .mikado import mikado
 from .packing import packing
+from .registry import MODELS, Model, Option, generate, lookup, register
 from .triangular import triangular
 from .voronoi import voronoi
 
-#: Generator of each model name.
-MODELS: dict[str, Callable[..., Network]] = {"triangular": triangular, "mikado": mikado,
-                                             "voronoi": voronoi, "packing": packing}
+for _module in pkgutil.iter_modules(__path__):
+    importlib.import_module(f"{__name__}.{_module.name}")
 
-
-def generate(model: str, **kwargs) -> Network:
-    """Build a network of the named model, e.g. ``generate("triangular", W=20, z=3.3, seed=1)``."""
-    try:
-        factory = MODELS[model]
-    except (KeyError, TypeError):
-        raise ParameterError("model", f"unknown model {model!r}; choose from "
-                                      f"{', '.join(sorted(MODELS))}") from None
-    return factory(**kwargs)
-
-
-__all__ = ["MODELS", "generate", "triangular", "mikado", "voronoi", "packing", "dilute",
-           "merge_collinear", "prune_dangling"]
+__all__ = ["MODELS", "Model", "Option", "generate", "lookup", "register", "triangular",
+           "mikado", "voronoi", "packing", "dilute", "merge_collinear", "prune_dangling"]

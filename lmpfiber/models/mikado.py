@@ -34,6 +34,7 @@ from scipy.spatial import cKDTree
 from ..errors import ParameterError, check_range
 from ..physics.network import Box, Network
 from .dilution import dilute, merge_collinear, prune_dangling
+from .registry import Option, register
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -106,6 +107,11 @@ def _merge_short(network: Network, min_segment: float) -> Network:
     return net
 
 
+@register("mikado",
+          Option("density", "mikado: line density N L^2 / W^2 (default 7)"),
+          Option("length", "mikado: fiber length L < W/2 (default density / sqrt(pi))"),
+          Option("min_segment", "mikado: merge crosslinks closer than this along a fiber"),
+          summary="random straight fibers of length L crosslinked where they cross")
 def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = None,
            z: float | None = None, min_segment: float | None = None) -> Network:
     """Mikado network in a periodic W x W box, dangling ends removed, optionally diluted.

@@ -40,6 +40,7 @@ from ..engines.lammps.library import new_instance
 from ..engines.lammps.decks import run_deck, set_variables
 from ..physics.network import Box, Network
 from .dilution import dilute, prune_dangling
+from .registry import Option, register
 
 #: Large-to-small diameter ratio of the 50/50 bidisperse mixture.
 RATIO = 1.4
@@ -319,6 +320,8 @@ def jam(*, W: int, seed: int, dim: int = 2) -> tuple[float, Network]:
     return hi.phi, hi.network
 
 
+@register("packing", Option("dim", "packing: dimension (default 2)", int, choices=(2, 3)),
+          summary="contact network of a jammed bidisperse packing (2D or 3D)")
 def packing(*, W: int, seed: int, dim: int = 2, z: float | None = None) -> Network:
     """Jammed-packing-derived network of W^dim bidisperse particles (module docstring).
 

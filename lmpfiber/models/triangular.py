@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..physics.network import Box, Network
 from .dilution import dilute, prune_dangling
+from .registry import Option, register
 
 _SQRT3_2 = np.sqrt(3.0) / 2.0
 
@@ -47,6 +48,11 @@ def _lattice_lines(W: int) -> list[tuple[int, np.ndarray]]:
     return lines
 
 
+@register("triangular",
+          Option("cut", "triangular: keep system-spanning fibers", None, flag="--no-cut",
+                 invert=True),
+          Option("phantom", "triangular: phantomize (z <= 4)", None),
+          summary="diluted (or phantomized) triangular lattice of straight fibers")
 def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
                phantom: bool = False) -> Network:
     """Triangular fiber network of W x W nodes, optionally phantomized, cut and diluted.
@@ -75,47 +81,20 @@ def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
     rng = np.random.default_rng(seed)
     n = W * W
     lines = _lattice_lines(W)
-
-    # fiber id of every lattice bond along each line; fiber ends are not detachable by phantom
-    line_fibers, end_nodes = [], []
-    n_fibers = 0
-    for d, path in lines:
-        if d == 0:
-            line_fibers.append(np.full(W, n_fibers))
-            n_fibers += 1
-        else:
-            offset = int(rng.integers(W))
-            k = (np.arange(2 * W) - offset) % (2 * W)
-            line_fibers.append(n_fibers + k // W)
-            end_nodes.append((d, path[[offset, offset + W]]))
-            n_fibers += 2
-
+    line_fibers, end_nodes = _fibers(lines, W, rng)
     detached = np.full(n, -1)
     if phantom:
         weight = rng.random((n, 3))
         for d, nodes in end_nodes:
-            weight[nodes, d] = -1.0
+            weight[nodes, d] = -1.0  # fiber ends are not detachable
         detached = weight.argmax(axis=1)
-
-    bonds, rest, fibers = [], [], []
-    for (d, path), fib in zip(lines, line_fibers):
-        kept = np.flatnonzero(detached[path] != d)
-        if not kept.size:
-            raise ParameterError("W", f"phantomization detached a whole lattice line; "
-                                      f"use a larger W than {W} or another seed")
-        nxt = np.roll(kept, -1)
-        bonds.append(np.stack([path[kept], path[nxt]], axis=1))
-        rest.append((nxt - kept - 1) % len(path) + 1.0)
-        fibers.append(fib[kept])
-    bonds, rest, fibers = np.concatenate(bonds), np.concatenate(rest), np.concatenate(fibers)
-
+    bonds, rest, fibers = _bonds(lines, line_fibers, detached, W)
     if cut:
         first = np.lexsort((rng.random(len(fibers)), fibers))
         is_first = np.r_[True, fibers[first][1:] != fibers[first][:-1]]
         keep = np.ones(len(fibers), dtype=bool)
         keep[first[is_first]] = False
         bonds, rest, fibers = bonds[keep], rest[keep], fibers[keep]
-
     box = Box((float(W), W * _SQRT3_2))
     i, j = np.arange(n) % W, np.arange(n) // W
     positions = np.stack([i + 0.5 * (j % 2), j * _SQRT3_2], axis=1)
@@ -128,3 +107,39 @@ def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
     if z is not None:
         network = dilute(network, z=z, rng=rng)
     return prune_dangling(network)
+
+
+def _fibers(lines: list[tuple[int, np.ndarray]], W: int, rng: np.random.Generator
+            ) -> tuple[list[np.ndarray], list[tuple[int, np.ndarray]]]:
+    """Fiber id of every lattice bond along each line, and the (direction, end nodes) of the
+    fibers of each inclined line, which is split into two fibers at a random offset."""
+    line_fibers, end_nodes = [], []
+    n_fibers = 0
+    for d, path in lines:
+        if d == 0:
+            line_fibers.append(np.full(W, n_fibers))
+            n_fibers += 1
+        else:
+            offset = int(rng.integers(W))
+            k = (np.arange(2 * W) - offset) % (2 * W)
+            line_fibers.append(n_fibers + k // W)
+            end_nodes.append((d, path[[offset, offset + W]]))
+            n_fibers += 2
+    return line_fibers, end_nodes
+
+
+def _bonds(lines: list[tuple[int, np.ndarray]], line_fibers: list[np.ndarray],
+           detached: np.ndarray, W: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(bonds, rest lengths, fiber ids) along every line, skipping the nodes where the line
+    is ``detached`` (phantomization: the two bonds merge into one straight bond)."""
+    bonds, rest, fibers = [], [], []
+    for (d, path), fib in zip(lines, line_fibers):
+        kept = np.flatnonzero(detached[path] != d)
+        if not kept.size:
+            raise ParameterError("W", f"phantomization detached a whole lattice line; "
+                                      f"use a larger W than {W} or another seed")
+        nxt = np.roll(kept, -1)
+        bonds.append(np.stack([path[kept], path[nxt]], axis=1))
+        rest.append((nxt - kept - 1) % len(path) + 1.0)
+        fibers.append(fib[kept])
+    return np.concatenate(bonds), np.concatenate(rest), np.concatenate(fibers)

@@ -17,6 +17,7 @@ from scipy.spatial import Voronoi
 from ..errors import ParameterError, check_range
 from ..physics.network import Box, Network
 from .dilution import dilute, prune_dangling
+from .registry import register
 
 #: Image shifts of the 3 x 3 periodic patch; index 4 is the unshifted box.
 _SHIFTS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=np.int64)
@@ -36,6 +37,7 @@ def _vertex_keys(seeds: np.ndarray, n: int) -> np.ndarray:
     return key.reshape(len(key), 9)
 
 
+@register("voronoi", summary="edges of the Voronoi tessellation of random seeds")
 def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
     """Periodic 2D Voronoi network of round(W^2/2) random seeds in a W x W box.
 

@@ -15,6 +15,7 @@ import numpy as np
 from ..errors import ParameterError, check_range
 from ..physics.conventions import MU, bond_tension
 from ..physics.network import Box, Network
+from .registry import RelaxedState, register
 
 #: Default relative tolerance of :func:`participation`: a bond carries force when
 #: |f| > PSI_REL_TOL * <|f|>. Floppy bonds of a converged state carry minimizer residue
@@ -60,3 +61,16 @@ def force_histogram(forces: np.ndarray, bins: int = 40, span: float = 8.0
         return edges, np.zeros(int(bins))
     counts, _ = np.histogram(f / mean, bins=edges)
     return edges, counts / (f.size * np.diff(edges))
+
+
+@register("participation")
+def _participation(state: RelaxedState) -> dict[str, float]:
+    """psi of a rigid state; 0 for a floppy one, whose bond forces are minimizer residue."""
+    return {"psi": participation(state.tensions, state.psi_tol) if state.rigid else 0.0}
+
+
+@register("force_moments")
+def _moments(state: RelaxedState) -> dict[str, float]:
+    """M1, M2, M3 of the bond tensions."""
+    moments = force_moments(state.tensions)
+    return {"M1": moments[1], "M2": moments[2], "M3": moments[3]}

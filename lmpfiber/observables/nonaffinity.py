@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import ParameterError, check_range
 from ..physics.conventions import SHEAR_TILT
 from ..physics.network import Box
+from .registry import RelaxedState, register
 
 
 def nonaffine_displacements(start: np.ndarray, end: np.ndarray, box_end: Box,
@@ -45,3 +46,14 @@ def differential_nonaffinity(displacements: np.ndarray, dgamma: float,
         raise ParameterError("dgamma", f"must be finite and nonzero, got {dgamma!r}")
     u = np.asarray(displacements, dtype=float)
     return float(np.mean(np.sum(u * u, axis=1)) / (length * dgamma) ** 2)
+
+
+@register("nonaffinity")
+def _nonaffinity(state: RelaxedState) -> dict[str, float]:
+    """step_dgamma, the strain of the step that made the state, and its dGamma (NaN for a
+    state relaxed in place)."""
+    dGamma = float("nan")
+    if state.dgamma != 0:
+        u = nonaffine_displacements(state.start, state.positions, state.box, state.dgamma)
+        dGamma = differential_nonaffinity(u, state.dgamma, state.length)
+    return {"step_dgamma": state.dgamma, "dGamma": dGamma}

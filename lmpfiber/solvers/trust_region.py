@@ -37,30 +37,17 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
                   maxiter: int, shift_floor: float, radius: float, order_norm: float = np.inf,
                   stall: float | None = None) -> tuple[np.ndarray, int, int, str]:
     """Trust-region Newton minimization to ||g|| < gtol; returns (x, iterations, evaluations,
-    stop). ``order_norm`` is the norm of the test: inf (default) the largest component, 2 the
-    2-norm of the global force vector.
+    stop). ``order_norm``: the norm of the test, inf (the largest component) or 2.
 
     x is flat (N*dim,); ``fun(x) -> (E, g)``, ``hess(x)`` the sparse Hessian and
     ``change(x, step) -> (dE, round-off)`` the energy change of a step. The step solves
-    (H + s I) p = -g by a sparse L D L^T factorization (to first order in s after a correction
-    of the shift, :func:`_trust_region_step`), with the shift s >= shift_floor chosen so that
-    H + s I is positive definite and |p| is about
-    the trust radius (More-Sorensen, Nocedal & Wright Alg. 4.3); the floor regularizes the
-    floppy (zero) modes, and uniform translations are projected out of p. The search for s
-    starts from the previous step's shift (the Hessian changes little between iterations),
-    and a first-order correction of the step in s saves most refactorizations (W = 70 near
-    gamma_c: 1.25 factorizations per iteration instead of 3.6). The radius starts
-    at ``radius`` and follows the ratio of actual to predicted energy change. Within energy
-    round-off a step is accepted when it lowers |g|; if it does not and H has an eigenvalue
-    below -shift_floor (a saddle), the lowest eigenvector is followed downhill instead.
-
-    ``stall`` (> 0, None: off) ends the minimization early ("stalled") once the iterations
-    left (at least ``STALL_WINDOW``) would, at the pace of the last ``STALL_WINDOW``, lower
-    E by less than ``stall`` x |E| while the force norm has not reached a new low in them: so
-    only after 2 ``STALL_WINDOW`` iterations, and near a rigid minimum, where the energy
-    condition holds, a converging run is kept by its new force lows. W = 100: an attempt on a
-    rigid trial 1.6e-4 above gamma_c spent 2000 iterations, 38 s, lowering E by 2e-6 of it
-    (``benchmarks/results/near_critical.md``, session 14).
+    (H + s I) p = -g (:func:`_trust_region_step`), the shift s >= shift_floor making H + s I
+    positive definite and |p| about the trust radius (More-Sorensen, Nocedal & Wright
+    Alg. 4.3); the floor regularizes the floppy modes, and uniform translations are projected
+    out of p. The radius starts at ``radius`` and follows the ratio of actual to predicted
+    energy change. Within energy round-off a step is accepted when it lowers |g|; if it does
+    not and H has a negative eigenvalue (a saddle), the lowest eigenvector is followed
+    downhill instead. ``stall`` (> 0, None: off): end "stalled" by :func:`_stalled`.
     """
     e0, g = fun(x)
     delta, iterations, evaluations, h, shift = radius, 0, 1, None, None
@@ -89,17 +76,8 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
         g_new = fun(x + step)[1]
         de, tol = change(x, step)
         evaluations += 1
-        in_noise = abs(de) <= tol or predicted >= 0.0
-        if in_noise:
-            accept = np.linalg.norm(g_new) < np.linalg.norm(g)
-            rho = 1.0 if accept else 0.0
-        else:
-            rho = de / predicted
-            accept = rho > 0.1
-        if rho < 0.25:
-            delta = 0.25 * min(size, delta)
-        elif rho > 0.75 and size > 0.9 * delta:  # (>= 0.7 delta: 46 % more factorizations)
-            delta = min(2.0 * delta, _RADIUS_MAX * radius)
+        in_noise, accept, rho = _judge(de, tol, predicted, g_new, g)
+        delta = _new_radius(rho, size, delta, radius)
         dropped.append(dropped[-1])
         if accept:
             x, g, h = x + step, g_new, None
@@ -114,11 +92,39 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
                 lowest_at = iterations  # a way down found: the pace starts again
 
 
+def _judge(de: float, tol: float, predicted: float, g_new: np.ndarray, g: np.ndarray
+           ) -> tuple[bool, bool, float]:
+    """(in round-off, accepted, ratio rho of actual to predicted change) of a step whose
+    energy change is ``de`` (round-off ``tol``) against the model's ``predicted``: within
+    round-off (or a model that predicts no decrease) a step is judged by the force norm."""
+    in_noise = abs(de) <= tol or predicted >= 0.0
+    if in_noise:
+        accept = bool(np.linalg.norm(g_new) < np.linalg.norm(g))
+        return in_noise, accept, 1.0 if accept else 0.0
+    rho = de / predicted
+    return in_noise, rho > 0.1, rho
+
+
+def _new_radius(rho: float, size: float, delta: float, radius: float) -> float:
+    """The trust radius after a step of length ``size`` with ratio ``rho``: a quarter of the
+    shorter of step and radius when rho < 0.25, doubled (up to ``_RADIUS_MAX`` radius) when
+    rho > 0.75 and the step reached 0.9 of it (0.7: 46 % more factorizations)."""
+    if rho < 0.25:
+        return 0.25 * min(size, delta)
+    if rho > 0.75 and size > 0.9 * delta:
+        return min(2.0 * delta, _RADIUS_MAX * radius)
+    return delta
+
+
 def _stalled(dropped: list[float], energy: float, left: int, since_lowest: int,
              gain: float) -> bool:
-    """The ``stall`` test of :func:`newton_polish`: ``dropped`` the energy lowered after each
-    iteration so far, ``energy`` |E| now, ``left`` the iterations left, ``since_lowest`` the
-    iterations since the force norm's lowest value."""
+    """The ``stall`` test of :func:`newton_polish`: true once the iterations ``left`` (at
+    least ``STALL_WINDOW``) would, at the pace of the last ``STALL_WINDOW``, lower E by less
+    than ``gain`` x |E| while the force norm has not reached a new low in them; so only
+    after 2 ``STALL_WINDOW`` iterations, and near a rigid minimum, where the energy condition
+    holds, a converging run is kept by its new force lows. ``dropped``: the energy lowered
+    after each iteration so far, ``energy`` |E| now, ``since_lowest`` the iterations since
+    the force norm's lowest value."""
     w = STALL_WINDOW
     if len(dropped) <= w or left < w or since_lowest < w:
         return False

@@ -21,6 +21,7 @@ from ...physics.conventions import MU, force_floor, stress_from_pressure, strain
 from ...errors import LammpsError, ParameterError, check_range
 from ...io import write_data
 from ...physics.network import Box, Network
+from ...solvers.polish import polish_bonds
 from ..base import StepResult, check_loosen
 from .library import lammps_module, new_instance
 from .decks import run_deck, set_variables, template_dir
@@ -41,45 +42,6 @@ class LammpsState:
     gamma: float
     tilt: float
     positions: np.ndarray
-
-
-#: A Newton attempt that lowers the energy by less than this fraction of it has stalled: until
-#: the next attempt, a ``style`` run that reaches its rung in fewer than newton_after iterations
-#: is followed by the next rung, not by an attempt. An attempt after a ``style`` run that
-#: reached its rung in fewer than newton_after iterations also ends once the rest of its cap
-#: would, at its recent pace, lower E by less than this fraction (``stall`` of
-#: :func:`lmpfiber.solvers.newton_polish`).
-_NEWTON_GAIN = 1e-3
-
-
-def _next_rung(rung: float, ftol: float, fnorm: float) -> float:
-    """The Newton ladder's next rung once ``rung`` is reached: 10x tighter, and on past every
-    rung the state's force 2-norm ``fnorm`` already meets (exactly ``ftol`` at the end). A
-    rung already met would give ``style`` nothing to do before the next, longer Newton
-    attempt: W = 100 -1, a sweep state at force 7.0e-12 (ftol 3.2e-12, Newton's round-off
-    floor there) took Newton attempts of 180, 540 and 1620 iterations at the rungs 1e-9 ..
-    1e-11 (37 s), then FIRE 30 iterations to ftol."""
-    while True:
-        rung = ftol if 0.1 * rung < 1.01 * ftol else 0.1 * rung
-        if rung <= ftol or fnorm > rung:
-            return rung
-
-
-def _fire_budget(after: int, cap: int, first: int, fire_drop: float, newton_drop: float,
-                 noise: float) -> int:
-    """``style``'s iterations before the next Newton attempt of cap ``cap``: newton_after while
-    Newton out-descends ``style``, i.e. the last attempt lowered the energy (by
-    ``newton_drop``) more than ``style``'s budgeted run before it (``fire_drop``) and more
-    than the energy's round-off ``noise``; else newton_after x cap / newton_first.
-    Near gamma_c Newton descends the valley FIRE crawls through and FIRE's grown budgets went
-    unused: W = 100 +1, a floppy trial 1.2e-6 below gamma_c, FIRE runs of 13.5k and 40.5k
-    iterations (15 s) lowered E by 0.5 % and 1.3 %, the Newton attempts around them by
-    25-65 %; with this rule its FIRE time is 0.7 s against 15.7 s, its Newton iterations
-    about the same (5387 against 5536; floppy in both). Where neither drop is above
-    round-off FIRE keeps the grown budget: W = 100 -1, a sweep state at E = 11.8 whose
-    2000-iteration Newton attempts (25 s each) left the force at 1.5e-8 while FIRE, given 500
-    iterations, lowered it by 8 % (7.97e-12 -> 7.37e-12; ftol 3.2e-12)."""
-    return after if newton_drop > max(fire_drop, noise) else after * cap // first
 
 
 def parse_minimize_log(text: str) -> dict:
@@ -167,7 +129,7 @@ class LammpsShear:
             self._set(ftol=ftol)
         try:
             if m.polish == "newton":
-                info = self._newton_minimize(ftol)
+                info = m.ladder.relax(_LadderMoves(self), ftol, m.maxiter)
             else:
                 self._run("relax")
                 info = self._minimize_summary()
@@ -199,102 +161,6 @@ class LammpsShear:
         more["iterations"] += info["iterations"]
         more["evaluations"] += info["evaluations"]
         return more
-
-    def _newton(self, counts: dict, stops: list[str], ftol: float, maxiter: int,
-                stall: bool = False) -> dict:
-        """One attempt of the reference Newton (at most ``maxiter`` iterations; with ``stall``
-        fewer once it stalls, ``_NEWTON_GAIN``) from the current LAMMPS positions towards
-        ``ftol``, then the LAMMPS re-evaluation; summary with ``counts`` (iterations,
-        evaluations so far) added."""
-        from ...solvers.polish import polish_bonds
-        # the 2-norm target sits below ftol by the round-off gap between numpy and LAMMPS
-        x, iters, evals, stop = polish_bonds(self.network, self.positions(), self.box,
-                                             mu=self.mu, ftol=0.5 * ftol, maxiter=maxiter,
-                                             stall=_NEWTON_GAIN if stall else None)
-        self._scatter(x)
-        self._run("evaluate")
-        stops.append(f"newton ({iters} it): {stop}")
-        return {"iterations": counts["iterations"] + iters,
-                "evaluations": counts["evaluations"] + evals + 1,
-                "fnorm": float(self._lmp.get_thermo("fnorm")),
-                "fmax": float(self._lmp.get_thermo("fmax"))}
-
-    def _newton_minimize(self, ftol: float) -> dict:
-        """Tolerance ladder of ``style`` and Newton (:meth:`_newton`). ``style`` relaxes
-        towards a rung (newton_ftol first, then tighter by decades, ending at ``ftol``) and
-        Newton tries to finish from there. Each failed attempt triples the next one's
-        iteration cap (newton_first, ... up to newton_maxiter), and after the first attempt
-        ``style`` runs at most newton_after x cap / newton_first iterations between attempts,
-        newton_after while Newton lowers the energy more than it, beyond round-off
-        (:func:`_fire_budget`), so a stalled ``style`` hands back to Newton; once ``style`` or
-        Newton has reached the rung it tightens past every rung the state already meets
-        (:func:`_next_rung`). After an attempt that lowered the energy by less than
-        ``_NEWTON_GAIN`` x E, a ``style`` run that reaches its rung in fewer than newton_after
-        iterations is followed by the next rung, not by an attempt: W = 100 -1, sweep states
-        near gamma_c whose attempts of 60-540 iterations (10 s) left E equal to 5 digits and
-        raised the force that FIRE then took down a decade per 10-70 iterations. (Without the
-        energy condition, near-threshold trials stopped on plateaus that the attempts drain:
-        W = 20, a trial 2e-8 above gamma_c at sigma 1.5e-9 and E 8e-15 instead of 1.6e-10 and
-        1e-16, as plain FIRE; gamma_c 1.8e-7 low.) An attempt after a ``style`` run that
-        reached its rung in fewer than newton_after iterations ends once it stalls
-        (``_NEWTON_GAIN``). The first run reaches newton_ftol whatever
-        it costs: Newton steps from far above a minimum can land in another basin. A failed
-        attempt is not wasted: near gamma_c it moves the state along the flat valley that
-        ``style`` crawls through. Ends when the force 2-norm is <= ftol, maxiter iterations
-        are spent, or ``style`` stops at the last rung for another reason than its iteration
-        budget."""
-        m = self.minimizer
-        stops: list[str] = []
-        info = {"iterations": 0, "evaluations": 0}
-        rung = max(ftol, m.newton_ftol)
-        first = min(m.newton_first, m.newton_maxiter)
-        failed = 0
-        fire_drop, newton_drop = 1.0, 0.0  # energy drops of the last style run and attempt
-        noise = 0.0  # their round-off: n_bonds eps |E| bounds the error of a sum of bond energies
-        energy = None  # E before this style run, after the last attempt (none before the first)
-        stalled = False  # did the last attempt lower E by less than _NEWTON_GAIN x E?
-        while True:
-            last = rung <= ftol
-            left = m.maxiter - info["iterations"]
-            cap = min(first * 3 ** failed, m.newton_maxiter)
-            # the first run reaches newton_ftol unbudgeted: Newton starts near a minimum
-            budget = left if failed == 0 else min(left, _fire_budget(
-                m.newton_after, cap, first, fire_drop, newton_drop, noise))
-            self._set(ftol=rung, maxiter=budget)
-            try:
-                self._run("relax")
-            finally:
-                self._set(ftol=ftol, maxiter=m.maxiter)
-            more = self._minimize_summary()
-            stops.append(f"{m.style} to {rung:g}: {more['stop']}")
-            ran = more["iterations"]
-            more["iterations"] += info["iterations"]
-            more["evaluations"] += info["evaluations"]
-            info = more
-            budget_spent = info["stop"].startswith("max iterations")
-            if (info["fnorm"] <= ftol or info["iterations"] >= m.maxiter
-                    or (last and not budget_spent)):
-                break
-            if stalled and not budget_spent and ran < m.newton_after:
-                rung = _next_rung(rung, ftol, info["fnorm"])  # style is fast: no attempt
-                continue
-            relaxed = self._energy()
-            # where style reached its rung fast, an attempt that stops lowering E ends early
-            info = self._newton(info, stops, ftol, cap,
-                                stall=not budget_spent and ran < m.newton_after)
-            if info["fnorm"] <= ftol:
-                break
-            attempted = self._energy()
-            stalled = relaxed - attempted < _NEWTON_GAIN * abs(relaxed)
-            if energy is not None:  # the first run, unbudgeted, is not compared
-                fire_drop, newton_drop = energy - relaxed, relaxed - attempted
-                noise = self.network.n_bonds * np.finfo(float).eps * abs(relaxed)
-            energy = attempted
-            failed += 1
-            if not budget_spent or info["fnorm"] <= rung:
-                rung = _next_rung(rung, ftol, info["fnorm"])
-        info["stop"] = "; ".join(stops)
-        return info
 
     def _energy(self) -> float:
         """Energy of the last minimize or evaluation (energy units)."""
@@ -385,3 +251,36 @@ class LammpsShear:
 
     def __del__(self):
         self.close()
+
+
+class _LadderMoves:
+    """The LAMMPS side of the :class:`~lmpfiber.solvers.ladder.NewtonLadder`: style runs of
+    the relax deck, Newton attempts on the gathered positions, LAMMPS's own re-evaluation."""
+
+    def __init__(self, engine: LammpsShear):
+        self.engine = engine
+        self.style = engine.minimizer.style
+        self.n_bonds = engine.network.n_bonds
+
+    def descend(self, ftol: float, maxiter: int) -> dict:
+        e, m = self.engine, self.engine.minimizer
+        e._set(ftol=ftol, maxiter=maxiter)
+        try:
+            e._run("relax")
+        finally:
+            e._set(ftol=e.ftol, maxiter=m.maxiter)
+        return e._minimize_summary()
+
+    def newton(self, ftol: float, maxiter: int, stall: float | None) -> dict:
+        e = self.engine
+        x, iterations, evaluations, stop = polish_bonds(e.network, e.positions(), e.box,
+                                                        mu=e.mu, ftol=ftol, maxiter=maxiter,
+                                                        stall=stall)
+        e._scatter(x)
+        e._run("evaluate")
+        return {"stop": stop, "iterations": iterations, "evaluations": evaluations + 1,
+                "fnorm": float(e._lmp.get_thermo("fnorm")),
+                "fmax": float(e._lmp.get_thermo("fmax"))}
+
+    def energy(self) -> float:
+        return self.engine._energy()

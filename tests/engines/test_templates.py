@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lmpfiber.io import write_data
 from lmpfiber.engines.lammps import LammpsShear, template_dir
+from lmpfiber.io import write_data
 from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 

@@ -9,13 +9,13 @@ import warnings
 import numpy as np
 import pytest
 
-from lmpfiber.physics.bending import bending_triplets
-from lmpfiber.physics.conventions import force_floor
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
+from lmpfiber.engines.reference import ReferenceShear
 from lmpfiber.errors import ParameterError
 from lmpfiber.models import MODELS, dilute, generate, merge_collinear, mikado
 from lmpfiber.models.mikado import _crossings
-from lmpfiber.engines.lammps import LammpsShear, Minimizer
-from lmpfiber.engines.reference import ReferenceShear
+from lmpfiber.physics.bending import bending_triplets
+from lmpfiber.physics.conventions import force_floor
 from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 
@@ -35,7 +35,7 @@ def chain_nodes(net) -> int:
 
 
 def test_registered():
-    assert MODELS["mikado"] is mikado
+    assert MODELS["mikado"].generator is mikado
     assert generate("mikado", W=12, seed=3) == mikado(W=12, seed=3)
 
 

@@ -63,7 +63,7 @@ def exit_code(argv: list[str]) -> int:
     (["shear", "{malformed}", "--gamma-max", "0.1"], "malformed.data"),
     (["shear", "{good}", "--gamma-max", "0.1", "--ftol", "-1e-3"], "--ftol"),
     (["shear", "{good}", "--gamma-max", "0.1", "--dgamma", "0"], "--dgamma"),
-    (["sample", "triangular", "--W", "8", "--seed", "1", "--newton-first", "0"], "newton_first"),
+    (["sample", "triangular", "--W", "8", "--seed", "1", "--newton-first", "0"], "--newton-first"),
     (["sample", "triangular", "--W", "8", "--seed", "1", "--newton-after", "2.5"], "--newton-after"),
 ])
 def test_bad_input_is_one_line_error(argv, name, tmp_path, capsys):

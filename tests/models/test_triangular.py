@@ -125,7 +125,7 @@ def test_z_max_allowed():
 
 
 def test_generate_registry():
-    assert MODELS["triangular"] is triangular
+    assert MODELS["triangular"].generator is triangular
     assert generate("triangular", W=8, seed=1, z=4) == triangular(W=8, seed=1, z=4)
     with pytest.raises(ParameterError) as err:
         generate("nope", W=8, seed=1)

@@ -6,9 +6,14 @@ import numpy as np
 import pytest
 
 from lmpfiber.errors import ParameterError
-from lmpfiber.physics.network import Box, Network
-from lmpfiber.observables.forces import (bond_tensions, force_histogram, force_moments, participation)
+from lmpfiber.observables.forces import (
+    bond_tensions,
+    force_histogram,
+    force_moments,
+    participation,
+)
 from lmpfiber.observables.nonaffinity import differential_nonaffinity, nonaffine_displacements
+from lmpfiber.physics.network import Box, Network
 from lmpfiber.physics.shear import strained_box
 
 BOX = Box((10.0, 8.0))

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from lmpfiber.errors import ParameterError
-from lmpfiber.models import MODELS, generate, voronoi
 from lmpfiber.engines.lammps import LammpsShear
 from lmpfiber.engines.reference import ReferenceShear
+from lmpfiber.errors import ParameterError
+from lmpfiber.models import MODELS, generate, voronoi
 from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 
@@ -21,7 +21,7 @@ def seeds(W: float, seed: int) -> np.ndarray:
 
 
 def test_registered():
-    assert MODELS["voronoi"] is voronoi
+    assert MODELS["voronoi"].generator is voronoi
     assert generate("voronoi", W=8, seed=1) == voronoi(W=8, seed=1)
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-VALIDATION = Path(__file__).parents[1] / "benchmarks" / "validation.py"
+VALIDATION = Path(__file__).parents[2] / "benchmarks" / "validation.py"
 SEEDS = range(1, 11)
 SETTLE = {20: "off", 50: "0.25"}
 

@@ -9,13 +9,24 @@ import numpy as np
 import pytest
 
 from lmpfiber import Box, Network
-from lmpfiber.physics.bending import (FIT_RANGE, bending_triplets, deflection_series, lammps_angle_coeffs, series_energy)
-from lmpfiber.errors import ConvergenceError, ParameterError
-from lmpfiber.io import read_data, write_data
 from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.engines.lammps.driver import LammpsState
+from lmpfiber.engines.reference import (
+    ReferenceShear,
+    bending_energy,
+    bending_gradient,
+    deflections,
+)
+from lmpfiber.errors import ConvergenceError, ParameterError
+from lmpfiber.io import read_data, write_data
+from lmpfiber.physics.bending import (
+    FIT_RANGE,
+    bending_triplets,
+    deflection_series,
+    lammps_angle_coeffs,
+    series_energy,
+)
 from lmpfiber.protocol import Protocol, critical_strain, run_bending_sample
-from lmpfiber.engines.reference import (ReferenceShear, bending_energy, bending_gradient, deflections)
 from lmpfiber.protocol.quasistatic import sweep
 
 KAPPA = 2.0  # energy x length; the triplet below has l_ijk,0 = 1, so k = 2
@@ -115,7 +126,7 @@ def test_kappa_needs_straight_fibers():
 
 
 #: Dgamma = 0.1, 0.0316, 0.01 on both sides of gamma_c (diluted8: gamma_c = 0.293 for +1).
-COARSE = Protocol(dgamma=0.05, bisections=10, excess_min=1e-2, excess_max=1e-1, per_decade=2)
+COARSE = Protocol(dgamma=0.05, bisections=10, excess_min=1e-2, excess_max=1e-1, per_decade=2, settle=None)
 
 
 def bending_sample(network, kappa, bending_minimizer=Minimizer()):

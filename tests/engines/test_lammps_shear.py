@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lmpfiber.errors import LammpsError, ParameterError
 from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.engines.lammps.driver import parse_minimize_log
+from lmpfiber.errors import LammpsError, ParameterError
 from lmpfiber.protocol.quasistatic import strain_grid, sweep
 
 G_TRIANGULAR = np.sqrt(3) / 4  # linear shear modulus of the full lattice, units mu / l0
@@ -118,8 +118,8 @@ def test_minimizer_validation(kwargs, name):
 def test_default_tolerance_follows_the_force_floor(diluted12):
     """ftol None: 1e-12 while 4 x the round-off floor is below it (W = 12), else 4 x the floor
     (triangular W = 100: floor 8.1e-13); an explicit ftol is used as given."""
-    from lmpfiber.physics.conventions import default_ftol, force_floor
     from lmpfiber.models import triangular
+    from lmpfiber.physics.conventions import default_ftol, force_floor
     big = triangular(W=100, z=3.3, seed=1)
     assert Minimizer().tolerance(diluted12) == default_ftol(diluted12) == 1e-12
     assert Minimizer().tolerance(big) == pytest.approx(4 * force_floor(big), rel=1e-12)

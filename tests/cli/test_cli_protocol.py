@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from lmpfiber.cli import main
+from lmpfiber.physics.shear import differential_modulus
 from lmpfiber.provenance import code_digest
 from lmpfiber.records import read_record, write_record
-from lmpfiber.physics.shear import differential_modulus
 
 FAST = ["--dgamma", "0.05", "--bisections", "10", "--excess-min", "1e-4"]
 SWEEP = ["--excess-max", "1e-1", "--per-decade", "1"]

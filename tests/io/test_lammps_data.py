@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from lmpfiber import Box, DataFileError, Network, ParameterError
-from lmpfiber.physics.conventions import MU, harmonic_k
 from lmpfiber.io import read_data, write_data
+from lmpfiber.physics.conventions import MU, harmonic_k
 
 
 # -- fixtures ---------------------------------------------------------------------------------

@@ -11,16 +11,22 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lmpfiber.physics.conventions import force_floor
+from lmpfiber.engines.base import StepResult
+from lmpfiber.engines.lammps import LammpsShear, Minimizer
+from lmpfiber.engines.reference import ReferenceShear
 from lmpfiber.errors import ConvergenceError, MixedCodeWarning, ParameterError
 from lmpfiber.models import triangular
-from lmpfiber.engines.lammps import LammpsShear, Minimizer
+from lmpfiber.physics.conventions import force_floor
 from lmpfiber.physics.network import Box, Network
-from lmpfiber.physics.shear import strained_box
-from lmpfiber.protocol import (Protocol, critical_modulus, critical_strain, run_bending_sample, run_sample, interpolated_trial)
-from lmpfiber.engines.reference import ReferenceShear
-from lmpfiber.engines.base import StepResult
-from lmpfiber.physics.shear import differential_modulus
+from lmpfiber.physics.shear import differential_modulus, strained_box
+from lmpfiber.protocol import (
+    Protocol,
+    critical_modulus,
+    critical_strain,
+    interpolated_trial,
+    run_bending_sample,
+    run_sample,
+)
 
 
 class Analytic:
@@ -95,7 +101,7 @@ def small():
 
 @pytest.mark.parametrize("direction", [1, -1])
 def test_bisection_restarts_from_last_floppy_state(small, direction):
-    gc, kc, p = 0.123456789, 0.05, Protocol(dgamma=0.01, bisections=20)
+    gc, kc, p = 0.123456789, 0.05, Protocol(dgamma=0.01, bisections=20, settle=None)
     eng = Analytic(small, gc, kc)
     r = critical_strain(eng, p, direction=direction)
     true = direction * (gc + p.threshold / kc)  # where |sigma| reaches the threshold
@@ -146,10 +152,10 @@ def test_interpolated_trial_placement():
 def test_interpolated_search_reaches_the_bisection_width(small, direction, power, most, gc, kc):
     """sigma = K (gamma - gamma_c)^power: linear (the paper's K_c jump), concave, convex;
     never wider than bisection's bracket, in at most 2 x bisections trials."""
-    bis = critical_strain(Analytic(small, gc, kc, power=power), Protocol(bisections=20),
+    bis = critical_strain(Analytic(small, gc, kc, power=power), Protocol(bisections=20, settle=None),
                           direction=direction)
     eng = Analytic(small, gc, kc, power=power)
-    r = critical_strain(eng, Protocol(bisections=20, search="interpolated"),
+    r = critical_strain(eng, Protocol(bisections=20, search="interpolated", settle=None),
                         direction=direction)
     true = direction * (gc + (1e-9 / kc) ** (1 / power))
     assert abs(r.gamma_lo) < abs(true) <= abs(r.gamma_hi)
@@ -170,7 +176,7 @@ def test_interpolated_search_reaches_the_bisection_width(small, direction, power
 @pytest.mark.parametrize("residue", [0.0, 1e-13, -1e-13])
 def test_settled_rigidity_decides_rigid_trials_early_and_converges_floppy_ones(small, residue):
     gc, kc = 0.123456789, 0.05
-    full = critical_strain(Analytic(small, gc, kc, residue=residue), Protocol(bisections=20))
+    full = critical_strain(Analytic(small, gc, kc, residue=residue), Protocol(bisections=20, settle=None))
     rows = []
     eng = Analytic(small, gc, kc, residue=residue)
     fast = critical_strain(eng, Protocol(bisections=20, settle=0.25), on_step=rows.append)
@@ -190,7 +196,7 @@ def test_settled_rigidity_decides_rigid_trials_early_and_converges_floppy_ones(s
 
 def test_settled_rigidity_falls_back_to_full_relaxation_when_a_rung_fails(small):
     gc, kc = 0.05, 0.1
-    full = critical_strain(Analytic(small, gc, kc), Protocol(bisections=5, excess_min=1e-3))
+    full = critical_strain(Analytic(small, gc, kc), Protocol(bisections=5, excess_min=1e-3, settle=None))
     rows = []
     # step_to 6 is the first rigid bracketing trial (0.06): its first rung does not converge
     fast = critical_strain(Analytic(small, gc, kc, unconverged={6: 1}),
@@ -211,7 +217,7 @@ def test_settled_rigidity_is_not_fooled_by_a_stuck_residue(small):
     """A residue that does not change between rungs passes the settle test; the margin on
     the rung's force norm (and the sign of the shear) keeps it from being taken as rigid."""
     gc, kc, p = 0.123456789, 0.05, dict(bisections=20, settle=0.25)
-    full = critical_strain(Analytic(small, gc, kc), Protocol(bisections=20))
+    full = critical_strain(Analytic(small, gc, kc), Protocol(bisections=20, settle=None))
     for stuck in (5e-9, -5e-9):
         safe = critical_strain(Analytic(small, gc, kc, stuck=stuck), Protocol(**p))
         assert (safe.gamma_lo, safe.gamma_hi) == (full.gamma_lo, full.gamma_hi)
@@ -222,20 +228,20 @@ def test_settled_rigidity_is_not_fooled_by_a_stuck_residue(small):
 
 def test_unconverged_steps_are_retried_then_refused(small):
     eng = Analytic(small, 0.05, 0.1, unconverged={3: 2})
-    r = critical_strain(eng, Protocol(retries=2, bisections=3, excess_min=1e-3))
+    r = critical_strain(eng, Protocol(retries=2, bisections=3, excess_min=1e-3, settle=None))
     assert r.minimizations == 6 + 3 + 2  # two extra relax() runs at the third step
     message = r"^minimization at gamma = 0\.0[23]\d* \(bracketing\) not converged after 3 runs"
     with pytest.raises(ConvergenceError, match=message):
-        critical_strain(Analytic(small, 0.05, 0.1, unconverged={3: 3}), Protocol(retries=2))
+        critical_strain(Analytic(small, 0.05, 0.1, unconverged={3: 3}), Protocol(retries=2, settle=None))
     with pytest.raises(ConvergenceError, match="after 1 runs") as err:
-        critical_strain(Analytic(small, 0.05, 0.1, unconverged={1: 1}), Protocol(retries=0))
+        critical_strain(Analytic(small, 0.05, 0.1, unconverged={1: 1}), Protocol(retries=0, settle=None))
     assert f"round-off floor ~{force_floor(small, 1.0):.1g} of this network" in str(err.value)
 
 
 def test_unconverged_bisection_trial_ends_the_bisection_not_the_sample(small):
     """The third bisection trial never converges: gamma_c from the two steps done (the bracket
     wider, bisection_stop says why), the sweep as usual."""
-    p = Protocol(retries=2, bisections=6, excess_min=1e-3)
+    p = Protocol(retries=2, bisections=6, excess_min=1e-3, settle=None)
     # step_to 1-6 bracket (0.01 .. 0.06), 7.. bisect the positive direction
     run = run_sample(Analytic(small, 0.05, 0.1, unconverged={9: 3}, stalled=1e-6), p)
     c = run.critical[1]
@@ -251,7 +257,7 @@ def test_unconverged_sweep_state_with_resolved_stress_is_kept(small, point):
     """sigma_xy ~ 0.1 x 1e-3 at a sweep point (first or third), fnorm 1e-11: 1000 fnorm / l is
     far below it, so the state is kept as it is (no retries) and the sweep goes on; K and K_c
     come from the converged states (the kept one's stress is off by 1e-6, which would show)."""
-    protocol = Protocol(retries=2, bisections=3, excess_min=1e-3)
+    protocol = Protocol(retries=2, bisections=3, excess_min=1e-3, settle=None)
     # step_to 1-6 bracket (0.01 .. 0.06), 7-9 bisect, 10.. sweep the positive direction
     run = run_sample(Analytic(small, 0.05, 0.1, unconverged={10 + point: 5}), protocol)
     assert run.critical[1].sweep_stop is None
@@ -269,12 +275,12 @@ def test_unconverged_sweep_state_with_resolved_stress_is_kept(small, point):
     assert len(eng.steps) == 9 + 2 + (point == 0)
     # keep_resolved=False: retried, still unconverged, the sweep ends there
     strict = run_sample(Analytic(small, 0.05, 0.1, unconverged={10 + point: 5}),
-                        Protocol(retries=2, bisections=3, excess_min=1e-3, keep_resolved=False))
+                        Protocol(retries=2, bisections=3, excess_min=1e-3, keep_resolved=False, settle=None))
     assert "(sweep) not converged after 3 runs" in strict.critical[1].sweep_stop
 
 
 def test_unconverged_sweep_step_ends_that_sweep_and_keeps_the_rest(small):
-    protocol = Protocol(retries=0, bisections=3, excess_min=1e-3)
+    protocol = Protocol(retries=0, bisections=3, excess_min=1e-3, settle=None)
     # step_to 1-6 bracket (0.01 .. 0.06), 7-9 bisect, 10.. sweep the positive direction;
     # fnorm 1e-6 of the unconverged state: 1000 fnorm / l exceeds its stress (not resolved)
     run = run_sample(Analytic(small, 0.05, 0.1, unconverged={12: 1}, stalled=1e-6), protocol)
@@ -293,7 +299,7 @@ def test_rigid_at_zero_and_never_rigid_are_errors(small):
     with pytest.raises(ParameterError, match="^network: rigid already"):
         critical_strain(Analytic(small, -1.0, 0.1))
     with pytest.raises(ParameterError, match="^gamma_max:"):
-        critical_strain(Analytic(small, 0.5, 0.1), Protocol(gamma_max=0.3))
+        critical_strain(Analytic(small, 0.5, 0.1), Protocol(gamma_max=0.3, settle=None))
     with pytest.raises(ParameterError, match="^direction:"):
         critical_strain(Analytic(small, 0.5, 0.1), direction=0)
 
@@ -315,7 +321,7 @@ def test_protocol_validation(kwargs, name):
 
 
 def test_default_sweep_grid_is_8_per_decade():
-    d = Protocol().excess_strains()
+    d = Protocol(settle=None).excess_strains()
     assert len(d) == 49 and d[0] == pytest.approx(1e-6) and d[-1] == pytest.approx(1.0)
     np.testing.assert_allclose(d[1:] / d[:-1], 10 ** 0.125)
 
@@ -323,7 +329,7 @@ def test_default_sweep_grid_is_8_per_decade():
 def test_finite_differences_recover_jump_and_power_law():
     """sigma = 0 below gamma_c, K_c D + A D^(1+f) above (D = gamma - gamma_c)."""
     gc, kc, amp, f = 0.27, 0.01, 0.3, 0.8
-    excess = Protocol().excess_strains()
+    excess = Protocol(settle=None).excess_strains()
     gamma = gc + excess
     sigma = kc * excess + amp * excess ** (1 + f)
     exact = kc + amp * (1 + f) * excess ** f
@@ -366,7 +372,7 @@ def test_chain_gamma_c_K_c_and_sweep_exact_with_lammps():
     net = zigzag_chain()
     gc = 0.6
     kc = gc ** 2 / (net.box.lengths[0] * (1 + gc ** 2) ** 1.5)
-    p = Protocol(dgamma=0.05, bisections=20, excess_min=1e-5, excess_max=1e-1, per_decade=2)
+    p = Protocol(dgamma=0.05, bisections=20, excess_min=1e-5, excess_max=1e-1, per_decade=2, settle=None)
     with LammpsShear(net) as sim:
         run = run_sample(sim, p)
     t = run.table
@@ -402,7 +408,7 @@ def test_strained_box_matches_the_lammps_box():
 def test_gamma_c_lammps_equals_reference():
     """Same bisection code, both engines, a diluted W = 6 network: gamma_c to 1e-5 relative."""
     net = triangular(W=6, z=3.3, seed=1)
-    p = Protocol(dgamma=0.05, bisections=15)
+    p = Protocol(dgamma=0.05, bisections=15, settle=None)
     with LammpsShear(net) as sim:
         lmp = critical_strain(sim, p)
     ref = critical_strain(ReferenceShear(net), p)
@@ -415,7 +421,7 @@ def test_gamma_c_lammps_equals_reference():
 def test_sample_K_c_is_the_critical_strain_K_c():
     """run_sample and critical_strain estimate K_c by the same two relaxations."""
     net = triangular(W=8, z=3.3, seed=5)
-    p = Protocol(dgamma=0.05, bisections=12, excess_min=1e-5, excess_max=1e-3, per_decade=1)
+    p = Protocol(dgamma=0.05, bisections=12, excess_min=1e-5, excess_max=1e-3, per_decade=1, settle=None)
     with LammpsShear(net) as sim:
         alone = critical_strain(sim, p)
     with LammpsShear(net) as sim:
@@ -448,7 +454,7 @@ def _same_tables(a, b) -> None:
 
 
 def test_journal_resumes_a_killed_run_with_the_uninterrupted_result(small, tmp_path):
-    p = Protocol(bisections=6, excess_min=1e-3)
+    p = Protocol(bisections=6, excess_min=1e-3, settle=None)
     full = run_sample(Analytic(small, 0.05, 0.1), p)
     path = tmp_path / "run.journal"
     with pytest.raises(_Killed):  # killed in the positive direction's bisection
@@ -478,7 +484,7 @@ def test_journal_names_the_code_of_each_state(small, tmp_path, monkeypatch):
     import lmpfiber.protocol.runner
     import lmpfiber.records.journal
     from lmpfiber.provenance import code_digest
-    p = Protocol(bisections=6, excess_min=1e-3)
+    p = Protocol(bisections=6, excess_min=1e-3, settle=None)
     path = tmp_path / "run.journal"
     for module in (lmpfiber.records.journal, lmpfiber.protocol.runner):
         monkeypatch.setattr(module, "code_digest", lambda: "0123456789ab")
@@ -538,7 +544,7 @@ def test_code_digest_follows_the_code_not_its_documentation(tmp_path):
 def test_journal_from_before_code_and_cpu_records_resumes(small, tmp_path):
     """Entries written before they named their code and CPU time replay as code
     'unrecorded' with NaN CPU time (and a MixedCodeWarning); the result is unchanged."""
-    p = Protocol(bisections=6, excess_min=1e-3)
+    p = Protocol(bisections=6, excess_min=1e-3, settle=None)
     path = tmp_path / "run.journal"
     with pytest.raises(_Killed):
         run_sample(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(9))
@@ -571,7 +577,7 @@ def test_journal_from_before_code_and_cpu_records_resumes(small, tmp_path):
 def test_journal_replays_a_failed_sweep_step(small, tmp_path):
     """A sweep step that fails (ConvergenceError, sweep_stop) is journaled: resumed in the
     other direction, the run replays the failure instead of relaxing that step again."""
-    p = Protocol(retries=0, bisections=3, excess_min=1e-3)
+    p = Protocol(retries=0, bisections=3, excess_min=1e-3, settle=None)
     stuck = dict(unconverged={12: 1}, stalled=1e-6)  # the third positive sweep point fails
     full = run_sample(Analytic(small, 0.05, 0.1, **stuck), p)
     assert full.critical[1].sweep_stop is not None
@@ -588,7 +594,7 @@ def test_journal_replays_a_failed_sweep_step(small, tmp_path):
 
 
 def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):
-    p = Protocol(bisections=6, excess_min=1e-3)
+    p = Protocol(bisections=6, excess_min=1e-3, settle=None)
     path = tmp_path / "run.journal"
     with pytest.raises(_Killed):
         critical_strain(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(8))
@@ -600,7 +606,7 @@ def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):
     assert r == dataclasses.replace(critical_strain(Analytic(small, 0.05, 0.1), p),
                                     seconds=r.seconds)
     assert path.stat().st_size > size  # the torn bytes replaced by the states that followed
-    for other in (dict(protocol=Protocol(bisections=7, excess_min=1e-3)),
+    for other in (dict(protocol=Protocol(bisections=7, excess_min=1e-3, settle=None)),
                   dict(protocol=p, direction=-1)):
         with pytest.raises(ParameterError, match="^journal: .*belongs to another run"):
             critical_strain(Analytic(small, 0.05, 0.1), other["protocol"],
@@ -613,7 +619,7 @@ def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):
 def test_journal_of_an_older_protocol_resumes(small, tmp_path):
     """A journal whose header lacks a Protocol field added since (``search``) is that field's
     default: it resumes a bisection, and is refused for an interpolated search."""
-    p = Protocol(bisections=6, excess_min=1e-3)
+    p = Protocol(bisections=6, excess_min=1e-3, settle=None)
     path = tmp_path / "run.journal"
     with pytest.raises(_Killed):
         critical_strain(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(8))
@@ -666,7 +672,7 @@ def test_bending_journal_resumes_both_engines_exactly(diluted8, tmp_path):
     """Killed in the central-force bisection, resumed, killed in the bending sweep below
     gamma_c, resumed: one journal holds both engines' states in order; the same table and
     gamma_c as one run, and the resumed runs' seconds include the journal's."""
-    p = Protocol(dgamma=0.05, bisections=6, excess_min=1e-2, excess_max=1e-1, per_decade=1)
+    p = Protocol(dgamma=0.05, bisections=6, excess_min=1e-2, excess_max=1e-1, per_decade=1, settle=None)
 
     def run(**kwargs):
         with LammpsShear(diluted8, minimizer=Minimizer(polish="newton")) as central, \
@@ -711,13 +717,13 @@ class _Bar:
 @pytest.mark.parametrize("search, stuck", [("bisection", {}), ("interpolated", {}),
                                            ("bisection", dict(unconverged={9: 3}, stalled=1e-6))])
 def test_progress_bar_ends_full(small, search, stuck):
-    """The CLI's bar (``lmpfiber.cli.main._show``) starts from ``bisections`` trials per direction:
+    """The CLI's bar (:func:`lmpfiber.cli.progress.protocol_steps`) starts from ``bisections`` trials per direction:
     bracketing steps add to its total, and the trials a direction does not use (an
     interpolated search, a bisection stop) leave it, so that it ends at its total."""
-    from lmpfiber.cli.main import _show
-    p = Protocol(bisections=6, excess_min=1e-3, search=search)
+    from lmpfiber.cli.progress import protocol_steps
+    p = Protocol(bisections=6, excess_min=1e-3, search=search, settle=None)
     bar = _Bar(1 + 2 * (p.bisections + len(p.excess_strains())))
-    run = run_sample(Analytic(small, 0.05, 0.1, **stuck), p, on_step=_show(bar, p.bisections))
+    run = run_sample(Analytic(small, 0.05, 0.1, **stuck), p, on_step=protocol_steps(bar, p.bisections))
     trials = (run.table["phase"] == "bisection").sum()
     assert trials < 2 * p.bisections if search == "interpolated" or stuck \
         else trials == 2 * p.bisections

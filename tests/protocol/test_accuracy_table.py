@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-SCRIPT = Path(__file__).parents[1] / "benchmarks" / "accuracy_vs_cost.py"
+SCRIPT = Path(__file__).parents[2] / "benchmarks" / "accuracy_vs_cost.py"
 
 
 @pytest.fixture(scope="module")

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lmpfiber.analysis.snapshot import bond_length_distribution, periodic_segments, snapshot
 from lmpfiber.cli import main
 from lmpfiber.errors import ParameterError
 from lmpfiber.models import mikado, triangular, voronoi
 from lmpfiber.physics.network import Box, Network
-from lmpfiber.analysis.snapshot import bond_length_distribution, periodic_segments, snapshot
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

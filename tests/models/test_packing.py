@@ -9,7 +9,20 @@ import pytest
 
 from lmpfiber.errors import ConvergenceError, ParameterError
 from lmpfiber.models import MODELS, generate, packing, triangular
-from lmpfiber.models.packing import (E_JAMMED, F_REL, PHI_TOL, RATIO, _next_phi, _Packer, _State, contacts, jam, linear_moduli, remove_rattlers, small_diameter)
+from lmpfiber.models.packing import (
+    E_JAMMED,
+    F_REL,
+    PHI_TOL,
+    RATIO,
+    _next_phi,
+    _Packer,
+    _State,
+    contacts,
+    jam,
+    linear_moduli,
+    remove_rattlers,
+    small_diameter,
+)
 
 packing_module = importlib.import_module("lmpfiber.models.packing")
 from lmpfiber.engines.lammps import LammpsShear
@@ -127,7 +140,7 @@ def test_packing_dilution_and_reproducibility():
     assert a == b
     assert abs(a.z - 3.3) <= 2 / a.n_nodes
     assert generate("packing", W=8, seed=4) != packing(W=8, seed=3)
-    assert MODELS["packing"] is packing
+    assert MODELS["packing"].generator is packing
 
 
 @pytest.mark.parametrize("kwargs, name", [({"W": 3}, "W"), ({"W": 8.0}, "W"), ({"W": True}, "W"),

@@ -1,0 +1,128 @@
+"""One sample, assembled: generate -> gamma_c both ways -> sweep -> record.
+
+:class:`SampleJob` is the only place a sample is put together from its parts; the command line
+(``lmpfiber sample``), the benchmarks and the study runner all run it.
+"""
+
+from __future__ import annotations
+
+import os
+from contextlib import ExitStack
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import pandas as pd
+
+from ..engines.lammps import LammpsShear, Minimizer
+from ..errors import ParameterError, check_range
+from ..models import generate, lookup
+from ..physics.network import Network
+from ..protocol import BendingRun, Protocol, SampleRun, preset, run_bending_sample, run_sample
+from ..records import record_exists, write_record
+from .metadata import bending_metadata, sample_metadata
+
+
+@dataclass(frozen=True)
+class SampleResult:
+    """A finished sample: its table and metadata (as written to its record) and the run."""
+
+    table: pd.DataFrame
+    metadata: dict[str, Any]
+    run: SampleRun | BendingRun
+
+
+@dataclass(frozen=True)
+class SampleJob:
+    """One sample of a registered network model.
+
+    model       model name (:data:`lmpfiber.models.MODELS`)
+    params      generator keywords: W, seed, z and the model's options (e.g. ``phantom``)
+    kappa       bending rigidity along fibers (energy x length); > 0: gamma_c from central
+                forces, then sweeps below and above it with bending (FIRE polish: the Newton
+                ladder is central-force only)
+    mu          bond stretching modulus (energy / length)
+    protocol    the protocol (default: the ``paper`` preset's)
+    minimizer   the central-force relaxation (default: the ``paper`` preset's)
+    directions  shear directions, +1 and/or -1
+    """
+
+    model: str
+    params: Mapping[str, Any]
+    kappa: float = 0.0
+    mu: float = 1.0
+    protocol: Protocol = field(default_factory=lambda: preset("paper").protocol)
+    minimizer: Minimizer = field(default_factory=lambda: preset("paper").minimizer)
+    directions: tuple[int, ...] = (1, -1)
+
+    def __post_init__(self):
+        lookup(self.model)  # a known model
+        for key in ("W", "seed"):
+            if key not in self.params:
+                raise ParameterError(key, f"a sample needs the generator keyword {key!r}")
+        check_range("kappa", float(self.kappa), 0.0)
+        check_range("mu", float(self.mu), 0.0, float("inf"), lo_open=True, hi_open=True)
+        object.__setattr__(self, "params", {"z": None, **self.params})
+
+    @classmethod
+    def from_preset(cls, model_name: str, *, preset_name: str = "paper", kappa: float = 0.0,
+                    mu: float = 1.0, **params) -> "SampleJob":
+        """A job with the protocol and relaxation of a named preset, e.g.
+        ``SampleJob.from_preset("triangular", W=20, z=3.3, seed=1)``."""
+        chosen = preset(preset_name)
+        return cls(model_name, params, kappa, mu, chosen.protocol, chosen.minimizer)
+
+    @property
+    def stem(self) -> str:
+        """Record name, e.g. ``triangular_W20_z3.3_seed3`` (+ ``_phantomTrue``, ``_kappa1e-05``)."""
+        p = self.params
+        z = "full" if p["z"] is None else f"{p['z']:g}"
+        extra = "".join(f"_{k}{v}" for k, v in p.items() if k not in ("W", "z", "seed"))
+        bending = f"_kappa{self.kappa:g}" if self.kappa else ""
+        return f"{self.model}_W{p['W']}_z{z}_seed{p['seed']}{extra}{bending}"
+
+    def network(self) -> Network:
+        """The sample's network (generated anew: generators are pure)."""
+        return generate(self.model, **self.params)
+
+    def run(self, *, journal: str | os.PathLike | None = None,
+            on_step: Callable[[dict], None] | None = None) -> SampleResult:
+        """Generate the network and run the protocol on it (``journal``: resume file)."""
+        net = self.network()
+        engine: dict[str, Any] = {"name": "lammps", "mu": self.mu,
+                                  "minimizer": asdict(self.minimizer)}
+        with ExitStack() as stack:
+            bend = None
+            if self.kappa:
+                bend_min = (replace(self.minimizer, polish="fire")
+                            if self.minimizer.polish == "newton" else self.minimizer)
+                bend = stack.enter_context(LammpsShear(net, minimizer=bend_min, mu=self.mu,
+                                                       kappa=self.kappa))
+                engine["bending_minimizer"] = asdict(bend_min)
+            sim = stack.enter_context(LammpsShear(net, minimizer=self.minimizer, mu=self.mu))
+            engine["lammps_version"] = sim.lammps_version
+            engine["ftol"] = sim.ftol  # the tolerance used (ftol None: the default)
+            kwargs = dict(directions=self.directions, on_step=on_step, journal=journal)
+            run = (run_bending_sample(sim, bend, self.protocol, **kwargs) if bend is not None
+                   else run_sample(sim, self.protocol, **kwargs))
+        make = bending_metadata if self.kappa else sample_metadata
+        meta = make(run, network=net, model={"model": self.model, **self.params},
+                    protocol=self.protocol, engine=engine)
+        return SampleResult(run.table, meta, run)
+
+    def write(self, folder: str | os.PathLike, *, force: bool = False,
+              on_step: Callable[[dict], None] | None = None) -> tuple[Path, SampleResult | None]:
+        """Run the sample into its record ``folder/<stem>.json`` (resuming from
+        ``<stem>.journal`` if a run was killed); an intact record is kept (result None)
+        unless ``force``. Returns the record's path and the result."""
+        folder = Path(folder)
+        path, journal = folder / f"{self.stem}.json", folder / f"{self.stem}.journal"
+        if record_exists(path) and not force:
+            journal.unlink(missing_ok=True)  # left by a kill between record and clean-up
+            return path, None
+        if force:
+            journal.unlink(missing_ok=True)
+        result = self.run(journal=journal, on_step=on_step)  # the journal makes the folder
+        write_record(path, result.table, result.metadata)
+        journal.unlink(missing_ok=True)
+        return path, result

@@ -1,0 +1,59 @@
+"""Small networks built by hand for the tests (no generator involved)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lmpfiber import Box, Network
+
+SQRT3 = np.sqrt(3.0)
+
+
+def triangular_lattice(W: int) -> Network:
+    """Full periodic triangular lattice, W x W nodes, spacing 1: x = i + (j%2)/2, y = j sqrt3/2."""
+    i, j = (a.ravel() for a in np.meshgrid(np.arange(W), np.arange(W), indexing="ij"))
+    odd = j % 2
+
+    def node(a, b):
+        return (a % W) * W + b % W
+
+    pos = np.stack([i + odd / 2.0, j * SQRT3 / 2.0], axis=1)
+    bonds = np.concatenate([np.stack([node(i, j), node(i + 1, j)], 1),
+                            np.stack([node(i, j), node(i - 1 + odd, j + 1)], 1),
+                            np.stack([node(i, j), node(i + odd, j + 1)], 1)])
+    return Network(pos, Box((W, W * SQRT3 / 2.0)), bonds, np.ones(len(bonds)))
+
+
+def random_network(dim: int, seed: int = 0) -> Network:
+    """Random nodes in a tilted box, bonds between near neighbours, rest lengths off by +-20 %
+    (so the network is prestressed, with bonds in tension and in compression)."""
+    rng = np.random.default_rng(seed)
+    if dim == 2:
+        box, n, cutoff = Box((5.0, 4.5), (0.7, 0.0, 0.0)), 30, 1.5
+    else:
+        box, n, cutoff = Box((4.0, 3.8, 4.2), (0.3, 0.7, -0.4)), 40, 1.4
+    pos = rng.random((n, dim)) @ box.matrix.T
+    i, j = np.triu_indices(n, 1)
+    length = np.linalg.norm(box.minimum_image(pos[j] - pos[i]), axis=1)
+    keep = length < cutoff
+    rest = length[keep] * rng.uniform(0.8, 1.2, keep.sum())
+    return Network(pos, box, np.stack([i[keep], j[keep]], 1), rest)
+
+
+def diluted_lattice(W: int, keep_fraction: float, seed: int) -> Network:
+    net = triangular_lattice(W)
+    keep = np.random.default_rng(seed).random(net.n_bonds) < keep_fraction
+    return net.subset(keep)
+
+
+def args_of(net: Network) -> tuple:
+    return net.box, net.bonds, net.rest_lengths
+
+
+def deformed(positions: np.ndarray, box: Box, a: int, b: int, eps: float) -> tuple[np.ndarray, Box]:
+    """Affine deformation F = 1 + eps e_a e_b^T (a <= b) of positions and cell (origin 0)."""
+    f = np.eye(box.dim)
+    f[a, b] += eps
+    h = f @ box.matrix
+    tilts = (h[0, 1], 0.0, 0.0) if box.dim == 2 else (h[0, 1], h[0, 2], h[1, 2])
+    return positions @ f.T, Box(tuple(np.diag(h)), tilts)
