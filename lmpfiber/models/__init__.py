@@ -13,12 +13,13 @@ import pkgutil
 from .dilution import dilute, merge_collinear, prune_dangling
 from .mikado import mikado
 from .packing import packing
-from .registry import MODELS, Model, Option, generate, lookup, register
+from .registry import MODELS, Model, Option, generate, lookup, register, unregister
 from .triangular import triangular
 from .voronoi import voronoi
 
 for _module in pkgutil.iter_modules(__path__):
     importlib.import_module(f"{__name__}.{_module.name}")
 
-__all__ = ["MODELS", "Model", "Option", "generate", "lookup", "register", "triangular",
-           "mikado", "voronoi", "packing", "dilute", "merge_collinear", "prune_dangling"]
+__all__ = ["MODELS", "Model", "Option", "generate", "lookup", "register", "unregister",
+           "triangular", "mikado", "voronoi", "packing", "dilute", "merge_collinear",
+           "prune_dangling"]

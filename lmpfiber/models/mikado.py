@@ -41,7 +41,7 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
-def _crossings(centers: np.ndarray, units: np.ndarray, L: float, W: float
+def crossings(centers: np.ndarray, units: np.ndarray, L: float, W: float
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every crossing of two fibers: fiber pairs (P, 2), arc positions (P, 2) in [-L/2, L/2]
     from each fiber's center, and the crossing points (P, 2), wrapped into the box.
@@ -162,7 +162,7 @@ def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = 
     theta = rng.random(n_fibers) * np.pi
     units = np.stack([np.cos(theta), np.sin(theta)], axis=1)
 
-    pairs, arcs, points = _crossings(centers, units, L, W)
+    pairs, arcs, points = crossings(centers, units, L, W)
     bonds, fibers = _segments(pairs, arcs)
     box = Box((W, W))
     rest = np.linalg.norm(box.minimum_image(points[bonds[:, 1]] - points[bonds[:, 0]]), axis=1)

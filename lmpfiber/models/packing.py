@@ -142,7 +142,7 @@ def linear_moduli(network: Network, mu: float = 1.0) -> tuple[float, float, floa
 
 
 @dataclass(frozen=True)
-class _State:
+class JamState:
     """A minimized packing: packing fraction, energy per particle, force 2-norm, whether the
     minimization reached a stopping criterion, its iterations, particle positions, network."""
 
@@ -168,7 +168,7 @@ class _State:
         return b > MODULUS_TOL * b_aff and g > MODULUS_TOL * g_aff
 
 
-class _Packer:
+class Packer:
     """W^dim particles held by LAMMPS in a periodic box of side W (decks packing, packing_step)."""
 
     def __init__(self, W: int, dim: int, rng: np.random.Generator):
@@ -197,7 +197,7 @@ class _Packer:
     def _run(self, name: str) -> None:
         run_deck(self.lmp, name)
 
-    def minimize(self, phi: float, start: _State | None = None, f_rel: float = F_REL) -> _State:
+    def minimize(self, phi: float, start: JamState | None = None, f_rel: float = F_REL) -> JamState:
         """Set the diameters for packing fraction phi and relax, from the positions of
         ``start`` if given, else from the current ones. The minimization stops once E/N <
         E_JAMMED, the force 2-norm is below ``f_rel`` of the contact forces (0: off) or below
@@ -217,7 +217,7 @@ class _Packer:
         diameters = np.where(self.types == 1, d, d * RATIO)
         pe, fnorm = float(self.lmp.get_thermo("pe")), float(self.lmp.get_thermo("fnorm"))
         relaxed = fnorm <= max(f_rel * 2.0 * np.sqrt(pe), self.ftol)
-        return _State(phi, pe / n, fnorm, bool(relaxed), int(self.lmp.get_thermo("step")) - step0,
+        return JamState(phi, pe / n, fnorm, bool(relaxed), int(self.lmp.get_thermo("step")) - step0,
                       x, contact_network(x, diameters, self.W))
 
     def close(self) -> None:
@@ -236,7 +236,7 @@ def contact_network(positions: np.ndarray, diameters: np.ndarray, W: float) -> N
     return Network(pos, box, pairs, rest).subset(np.ones(len(pairs), dtype=bool))
 
 
-def _next_phi(lo: _State, path: list[_State]) -> float:
+def next_phi(lo: JamState, path: list[JamState]) -> float:
     """Next packing fraction to try between the unjammed ``lo`` and the jammed end ``path[-1]``.
 
     ``path`` holds the jammed states of the deflation, each the start of the next. Near jamming
@@ -266,7 +266,7 @@ def jam(*, W: int, seed: int, dim: int = 2) -> tuple[float, Network]:
 
     From random positions, the initial bracket's ends are minimized (the upper from the lower's
     positions); then each trial deflates the jammed end (minimization from its positions) at
-    :func:`_next_phi`, until the bracket is narrower than :data:`PHI_TOL`. The jammed end is
+    :func:`next_phi`, until the bracket is narrower than :data:`PHI_TOL`. The jammed end is
     then relaxed to the round-off tolerance and tested again (if that unjams it, the search
     resumes from the previous jammed state). Raises :class:`ConvergenceError` if the initial
     bracket does not hold the jamming point or a minimization ends unclassified (iteration cap
@@ -278,9 +278,9 @@ def jam(*, W: int, seed: int, dim: int = 2) -> tuple[float, Network]:
         raise ParameterError("dim", f"must be 2 or 3, got {dim!r}")
     W = int(W)
     where = f"(W = {W}, dim = {dim}, seed = {seed})"
-    packer = _Packer(W, dim, np.random.default_rng(seed))
+    packer = Packer(W, dim, np.random.default_rng(seed))
 
-    def relax(phi: float, start: _State | None, f_rel: float = F_REL) -> _State:
+    def relax(phi: float, start: JamState | None, f_rel: float = F_REL) -> JamState:
         state = packer.minimize(phi, start, f_rel)
         if not state.resolved:
             raise ConvergenceError(
@@ -296,7 +296,7 @@ def jam(*, W: int, seed: int, dim: int = 2) -> tuple[float, Network]:
         path, final = [hi], False
         while True:
             if hi.phi - lo.phi > PHI_TOL:
-                trial = relax(_next_phi(lo, path), hi)
+                trial = relax(next_phi(lo, path), hi)
             elif not final:
                 trial = relax(hi.phi, hi, f_rel=0.0)
                 final = trial.jammed

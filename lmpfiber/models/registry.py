@@ -69,6 +69,11 @@ def register(name: str, *options: Option, summary: str = ""
     return add
 
 
+def unregister(name: str) -> None:
+    """Remove the model ``name`` (:class:`ParameterError` if it is not registered)."""
+    del MODELS[check_choice("model", name, MODELS)]
+
+
 def lookup(name: str) -> Model:
     """The registered model ``name``; :class:`ParameterError` listing the known ones."""
     return MODELS[check_choice("model", name, MODELS)]

@@ -77,7 +77,7 @@ def crosslink_connectivity(n_bonds: int, n_bonded_nodes: int, n_degree2: int) ->
 
 
 #: Calibration of :func:`force_floor` (measured floor / estimate: 0.2-0.5 on triangular W = 20
-#: and 200 and Mikado W = 30, benchmarks/results/short_bonds.md).
+#: and 200 and Mikado W = 30, docs/notes/short-bonds-2026-12-15.md).
 FORCE_FLOOR_FACTOR = 0.3
 
 

@@ -21,9 +21,8 @@ class Factorizations:
     matrices with one sparsity pattern, given in canonical CSR (sorted, no duplicates); qdldl
     factors their upper triangle in CSC, every diagonal entry stored. The ordering, the
     symbolic analysis and the map from the CSR entries to that upper triangle are made once
-    per pattern (and solver slot); each later factorization is numeric only (W = 70 Hessian:
-    2.7 ms, against 10 ms for the SuperLU LU of the full matrix it replaces,
-    ``benchmarks/results/near_critical.md``).
+    per pattern (and solver slot); each later factorization is numeric only
+    (``docs/notes/qdldl-factorization-2026-12-15.md``).
 
     Two solver slots, so that a positive definite factorization can be kept while other
     shifts are tried; every factorization has a token, and a solver is valid only while its
@@ -65,6 +64,11 @@ class Factorizations:
                            for a, b in zip(last._csr, (matrix.indptr, matrix.indices)))):
             last = cls._cache.last = cls(matrix)
         return last
+
+    @classmethod
+    def clear(cls) -> None:
+        """Forget this thread's analysis: the next :meth:`of` analyses its pattern anew."""
+        cls._cache.last = None
 
     def upper(self, data: np.ndarray) -> np.ndarray:
         """The upper-CSC data of the matrix with CSR ``data`` on this pattern (a new array)."""

@@ -31,18 +31,13 @@ def polish_bonds(network: Network, positions: np.ndarray, box: Box, *, mu: float
     A state strained well past rigidity (rms bond strain sqrt(2 E / (mu sum l0)) above
     ``_ROPE_STRAIN``) is polished with its chains of 2-coordinated nodes reduced to ropes
     (:mod:`.chains`, those near their contour left explicit), then the chains' inner nodes
-    are put back at their minima: W = 100, a sweep state (-1, gamma = -0.5595, rms strain
-    0.04) that FIRE and the full-network Newton drained for 326 s (533k iterations) through
-    chains about to buckle took 5 iterations (0.2 s) from force 1e-9 (in the ladder: 7106
-    FIRE and Newton iterations, 1.7 s). A chain the expansion cannot lay out (a slack chain
+    are put back at their minima: the reduced energy has no buckling modes, which FIRE and
+    the full-network Newton drain slowly. A chain the expansion cannot lay out (a slack chain
     of unequal bonds, :meth:`.chains.ChainReduction.expand`) hands the rest of the iteration
-    budget to the full network, from the expanded state. Near gamma_c the found
-    state depends on the path, and there the reduction changes it: with ropes at every state
-    the W = 50 -1 bisection ended on another floppy state at one trial (rigid for plain FIRE
-    and the full-network ladder) and gamma_c moved by 6.4e-6 relative; so states nearer
-    rigidity, all floppy ones among them, are polished on the full network
-    (``benchmarks/results/near_critical.md``, session 13). ``stall``: as in
-    :func:`newton_polish`."""
+    budget to the full network, from the expanded state. Near gamma_c the state found
+    depends on the path and the reduction would change it, so states nearer rigidity, all
+    floppy ones among them, are polished on the full network
+    (``docs/notes/chains-as-ropes-2026-12-19.md``). ``stall``: as in :func:`newton_polish`."""
     check_range("ftol", float(ftol), 0.0, lo_open=True)
     maxiter = check_integer("maxiter", maxiter, 1)
     if stall is not None:

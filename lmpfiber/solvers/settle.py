@@ -14,7 +14,8 @@ declared rigid as soon as, at a converged rung with force 2-norm f:
 
 A converging floppy state's residual stress falls ~10x per decade and fails the change test;
 a residue that stays put fails the margin: floppy states always converge to the full
-tolerance. Measured agreement with full convergence: ``benchmarks/results/settled_rigidity.md``.
+tolerance. Measured agreement with full convergence:
+``docs/notes/settled-rigidity-2026-12-15.md``.
 """
 
 from __future__ import annotations

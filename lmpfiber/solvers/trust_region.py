@@ -21,8 +21,8 @@ _SHIFT_ITERATIONS = 10
 #: Step halvings of the negative-curvature search.
 _NC_HALVINGS = 20
 #: Shortest accepted trust-region step, in units of the radius, above the smallest positive
-#: definite shift (0.5 made the W = 70 valley descent of near_critical.md 28 % slower per
-#: iteration; 0.7 and 0.9 progress as the exact fit does).
+#: definite shift (0.5 made the W = 70 valley descent 28 % slower per iteration; 0.7 and 0.9
+#: progress as the exact fit does: docs/notes/quartic-valley-w70-2026-12-15.md).
 _STEP_SHORT = 0.7
 #: Largest first-order correction of a trust-region step in the shift, relative to the step.
 _EXTRAPOLATE = 1.0
@@ -41,13 +41,13 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
 
     x is flat (N*dim,); ``fun(x) -> (E, g)``, ``hess(x)`` the sparse Hessian and
     ``change(x, step) -> (dE, round-off)`` the energy change of a step. The step solves
-    (H + s I) p = -g (:func:`_trust_region_step`), the shift s >= shift_floor making H + s I
+    (H + s I) p = -g (:func:`trust_region_step`), the shift s >= shift_floor making H + s I
     positive definite and |p| about the trust radius (More-Sorensen, Nocedal & Wright
     Alg. 4.3); the floor regularizes the floppy modes, and uniform translations are projected
     out of p. The radius starts at ``radius`` and follows the ratio of actual to predicted
     energy change. Within energy round-off a step is accepted when it lowers |g|; if it does
     not and H has a negative eigenvalue (a saddle), the lowest eigenvector is followed
-    downhill instead. ``stall`` (> 0, None: off): end "stalled" by :func:`_stalled`.
+    downhill instead. ``stall`` (> 0, None: off): end "stalled" by :func:`stalled`.
     """
     e0, g = fun(x)
     delta, iterations, evaluations, h, shift = radius, 0, 1, None, None
@@ -64,13 +64,13 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
             return x, iterations, evaluations, "trust region collapsed"
         if norm < lowest:
             lowest, lowest_at = norm, iterations
-        if stall is not None and _stalled(dropped, abs(e0 - dropped[-1]), maxiter - iterations,
+        if stall is not None and stalled(dropped, abs(e0 - dropped[-1]), maxiter - iterations,
                                           iterations - lowest_at, stall):
             return x, iterations, evaluations, "stalled"
         iterations += 1
         if h is None:
             h = ShiftedHessian(hess(x), shift_floor)
-        step, shift = _trust_region_step(h, g, delta, dim, shift)
+        step, shift = trust_region_step(h, g, delta, dim, shift)
         size = float(np.linalg.norm(step))
         predicted = _model(h.matrix, g, step)
         g_new = fun(x + step)[1]
@@ -116,7 +116,7 @@ def _new_radius(rho: float, size: float, delta: float, radius: float) -> float:
     return delta
 
 
-def _stalled(dropped: list[float], energy: float, left: int, since_lowest: int,
+def stalled(dropped: list[float], energy: float, left: int, since_lowest: int,
              gain: float) -> bool:
     """The ``stall`` test of :func:`newton_polish`: true once the iterations ``left`` (at
     least ``STALL_WINDOW``) would, at the pace of the last ``STALL_WINDOW``, lower E by less
@@ -131,7 +131,7 @@ def _stalled(dropped: list[float], energy: float, left: int, since_lowest: int,
     return (dropped[-1] - dropped[-1 - w]) / w * left < gain * energy
 
 
-def _trust_region_step(h: ShiftedHessian, g: np.ndarray, delta: float, dim: int,
+def trust_region_step(h: ShiftedHessian, g: np.ndarray, delta: float, dim: int,
                        hint: float | None = None) -> tuple[np.ndarray, float]:
     """(step, shift): step p(s) = -(H + s I)^-1 g with H + s I positive definite and |step|
     within [0.7, 1.1] delta (shorter only at the smallest positive definite shift). The search

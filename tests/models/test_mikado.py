@@ -13,7 +13,7 @@ from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.engines.reference import ReferenceShear
 from lmpfiber.errors import ParameterError
 from lmpfiber.models import MODELS, dilute, generate, merge_collinear, mikado
-from lmpfiber.models.mikado import _crossings
+from lmpfiber.models.mikado import crossings
 from lmpfiber.physics.bending import bending_triplets
 from lmpfiber.physics.conventions import force_floor
 from lmpfiber.protocol.quasistatic import strain_grid, sweep
@@ -45,7 +45,7 @@ def test_crossings_match_brute_force():
     centers = rng.random((n, 2)) * W
     theta = rng.random(n) * np.pi
     units = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    pairs, arcs, points = _crossings(centers, units, L, W)
+    pairs, arcs, points = crossings(centers, units, L, W)
     brute = set()
     for i in range(n):
         for j in range(i + 1, n):
@@ -139,7 +139,7 @@ def test_default_length_gives_one_crosslink_per_unit_area():
     n = int(round(rho * W * W / L ** 2))
     centers = rng.random((n, 2)) * W
     theta = rng.random(n) * np.pi
-    pairs, _, _ = _crossings(centers, np.stack([np.cos(theta), np.sin(theta)], 1), L, W)
+    pairs, _, _ = crossings(centers, np.stack([np.cos(theta), np.sin(theta)], 1), L, W)
     assert len(pairs) / W ** 2 == pytest.approx(1.0, abs=0.05)
 
 

@@ -14,9 +14,9 @@ from lmpfiber.models.packing import (
     F_REL,
     PHI_TOL,
     RATIO,
-    _next_phi,
-    _Packer,
-    _State,
+    next_phi,
+    Packer,
+    JamState,
     contacts,
     jam,
     linear_moduli,
@@ -91,28 +91,28 @@ def test_jammed_network(request, which, dim, zrange, phirange):
 
 def _path_state(phi, phi_j=0.65, slope=0.7):
     """A jammed state of a deflation path with sqrt(E/N) = slope (phi - phi_j) (no network)."""
-    return _State(phi, (slope * max(phi - phi_j, 0.0)) ** 2, 0.0, True, 0, np.zeros((1, 3)), None)
+    return JamState(phi, (slope * max(phi - phi_j, 0.0)) ** 2, 0.0, True, 0, np.zeros((1, 3)), None)
 
 
 def test_next_phi_extrapolates_to_the_jamming_point():
     lo = _path_state(0.60)
     # no slope yet: bisection
-    assert _next_phi(lo, [_path_state(0.70)]) == pytest.approx(0.65)
+    assert next_phi(lo, [_path_state(0.70)]) == pytest.approx(0.65)
     # sqrt(E/N) linear in phi: estimate 0.65, aim a tenth of the way up to the jammed end
-    assert _next_phi(lo, [_path_state(0.70), _path_state(0.66)]) == pytest.approx(0.651)
+    assert next_phi(lo, [_path_state(0.70), _path_state(0.66)]) == pytest.approx(0.651)
     # close to the estimate: at least PHI_TOL / 4 above it ...
     path = [_path_state(0.6501), _path_state(0.65002)]
-    assert _next_phi(lo, path) == pytest.approx(0.65 + 0.25 * PHI_TOL)
+    assert next_phi(lo, path) == pytest.approx(0.65 + 0.25 * PHI_TOL)
     # ... and once that is within PHI_TOL / 2 of the jammed end, certify 0.9 PHI_TOL below it
     path = [_path_state(0.65004), _path_state(0.650004)]
-    assert _next_phi(lo, path) == pytest.approx(0.650004 - 0.9 * PHI_TOL)
+    assert next_phi(lo, path) == pytest.approx(0.650004 - 0.9 * PHI_TOL)
     # an estimate below the unjammed end is not used
-    assert _next_phi(_path_state(0.6515), [_path_state(0.70), _path_state(0.66)]) == \
+    assert next_phi(_path_state(0.6515), [_path_state(0.70), _path_state(0.66)]) == \
         pytest.approx(0.5 * (0.6515 + 0.66))
 
 
 def test_minimization_stops_once_classified():
-    packer = _Packer(6, 3, np.random.default_rng(0))
+    packer = Packer(6, 3, np.random.default_rng(0))
     try:
         loose = packer.minimize(0.50)  # dilute: stops once E/N < E_JAMMED
         assert 0 < loose.iterations and loose.energy <= E_JAMMED and loose.resolved

@@ -94,7 +94,7 @@ def test_shifted_hessian_of_other_patterns_duplicates_and_zero_pivots():
     for s in (0.1, 0.7):
         np.testing.assert_allclose(shifted.factor(s)(b), np.linalg.solve(dense[1] + s * np.eye(6), b),
                                    rtol=1e-12)
-    factorization.Factorizations._cache.last = None  # a fresh analysis, of a matrix with a zero pivot
+    factorization.Factorizations.clear()  # a fresh analysis, of a matrix with a zero pivot
     swap = sp.csr_matrix(np.array([[0.0, 1.0], [1.0, 0.0]]))
     shifted = factorization.ShiftedHessian(swap, 1e-6)
     assert shifted.factor(0.0) is None

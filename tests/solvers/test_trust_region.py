@@ -66,15 +66,15 @@ def test_stall_test_reads_the_pace_of_its_last_window():
     """Stalled: the iterations left at the last window's pace lower E by less than gain x |E|,
     and the force norm has not reached a new low in that window."""
     from lmpfiber.solvers.trust_region import STALL_WINDOW as w
-    from lmpfiber.solvers.trust_region import _stalled
+    from lmpfiber.solvers.trust_region import stalled
     steady = list(np.arange(2 * w + 1) * 1e-3)  # 1e-3 per iteration
-    assert not _stalled(steady, 1.0, 500, w, 1e-3)
-    assert _stalled(steady, 1.0, 500, w, 1.0)  # 500 left at 1e-3 / iteration: 0.5 < 1.0
-    assert not _stalled(steady, 1.0, 500, w - 1, 1.0)  # a new force low in the window
-    assert not _stalled(steady, 1.0, w - 1, w, 1.0)  # fewer iterations left than a window
-    assert not _stalled(steady[: w], 1.0, 500, w, 1.0)  # not a window of history yet
+    assert not stalled(steady, 1.0, 500, w, 1e-3)
+    assert stalled(steady, 1.0, 500, w, 1.0)  # 500 left at 1e-3 / iteration: 0.5 < 1.0
+    assert not stalled(steady, 1.0, 500, w - 1, 1.0)  # a new force low in the window
+    assert not stalled(steady, 1.0, w - 1, w, 1.0)  # fewer iterations left than a window
+    assert not stalled(steady[: w], 1.0, 500, w, 1.0)  # not a window of history yet
     flat = steady + [steady[-1]] * w  # no drop in the last window
-    assert _stalled(flat, 1e-30, w, w, 1e-3)
+    assert stalled(flat, 1e-30, w, w, 1e-3)
 
 
 def _tilted_trough(c: float):
@@ -159,7 +159,7 @@ def test_trust_region_step_from_a_hint(hint):
     assert eigenvalues.min() < -0.01
     delta = 0.05
     shifted = factorization.ShiftedHessian(h, 1e-9)
-    _, fit_shift = trust_region._trust_region_step(shifted, g, delta, 2)
+    _, fit_shift = trust_region.trust_region_step(shifted, g, delta, 2)
     start = {None: None, "below": -0.5 * eigenvalues.min(), "fit": fit_shift,
              "above": 1e3}[hint]
     if hint != "fit":  # a new Hessian: nothing known about it
@@ -167,7 +167,7 @@ def test_trust_region_step_from_a_hint(hint):
     calls = []
     factor = shifted._factor
     shifted._factor = lambda s: calls.append(s) or factor(s)
-    step, shift = trust_region._trust_region_step(shifted, g, delta, 2, start)
+    step, shift = trust_region.trust_region_step(shifted, g, delta, 2, start)
     size = np.linalg.norm(step)
     assert 0.7 * delta <= size <= 1.1 * delta
     assert eigenvalues.min() + factorization.ShiftedHessian(h, 1e-9).start(shift)[0] > 0
@@ -205,7 +205,7 @@ def test_trust_region_step_hard_case(hint):
     g = q[:, 1:] @ np.array([1e-6, 0.3, 0.2, 0.1])
     delta = 0.3
     shifted = factorization.ShiftedHessian(sp.csr_matrix(h), 1e-9)
-    step, shift = trust_region._trust_region_step(shifted, g, delta, 1, hint)
+    step, shift = trust_region.trust_region_step(shifted, g, delta, 1, hint)
     assert np.linalg.norm(step) <= 1.1 * delta
     model, cauchy = _model_and_cauchy(h, g, step)
     assert model <= 0.5 * cauchy < 0
