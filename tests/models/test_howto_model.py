@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -15,15 +12,12 @@ from lmpfiber.io import read_data
 from lmpfiber.models import MODELS, generate, register, unregister
 from lmpfiber.protocol import critical_strain, preset
 
-PAGE = Path(__file__).resolve().parents[2] / "docs" / "howto-add-model.md"
+from pages import run_block
 
 
 @pytest.fixture
 def square():
-    code = re.search(r"```python\n(.*?)```", PAGE.read_text(), re.S).group(1)
-    namespace: dict = {}
-    exec(compile(code, str(PAGE), "exec"), namespace)
-    yield namespace["square"]
+    yield run_block("docs/howto-add-model.md")["square"]
     unregister("square")
 
 

@@ -3,9 +3,6 @@ column of the protocol's table."""
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -15,15 +12,12 @@ from lmpfiber.models import triangular
 from lmpfiber.observables import OBSERVABLES, bond_tensions, register, unregister
 from lmpfiber.protocol import Protocol, run_sample
 
-PAGE = Path(__file__).resolve().parents[2] / "docs" / "howto-add-observable.md"
+from pages import run_block
 
 
 @pytest.fixture
 def tension_fraction():
-    code = re.search(r"```python\n(.*?)```", PAGE.read_text(), re.S).group(1)
-    namespace: dict = {}
-    exec(compile(code, str(PAGE), "exec"), namespace)
-    yield namespace["tension_fraction"]
+    yield run_block("docs/howto-add-observable.md")["tension_fraction"]
     unregister("tension_fraction")
 
 
