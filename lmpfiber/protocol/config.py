@@ -18,7 +18,7 @@ from ..observables.forces import PSI_REL_TOL
 #: Phases of the protocol, in the order they run for each direction.
 PHASES = ("bracketing", "bisection", "sweep")
 #: Placements of the trials inside the bracket (Protocol.search).
-SEARCHES = ("bisection", "interpolated")
+SEARCHES = ("bisection", "interpolated", "fold")
 
 
 @dataclass(frozen=True)
@@ -44,9 +44,11 @@ class Protocol:
     keep_resolved  keep a sweep state that stops short of the force tolerance when its stress
                 is resolved (:mod:`.excess_sweep`); False: it is retried and, still
                 unconverged, ends the sweep
-    search      placement of the trials inside the bracket: ``"bisection"`` (midpoints,
-                ``bisections`` of them) or ``"interpolated"`` (:mod:`.search`: the same
-                target width dgamma / 2**bisections, in fewer trials near gamma_c)
+    search      the definition of gamma_c after the bracketing: ``"bisection"`` (midpoints,
+                ``bisections`` of them; the reference), ``"interpolated"`` (:mod:`.search`:
+                the same target width dgamma / 2**bisections, in fewer trials near gamma_c)
+                or ``"fold"`` (:mod:`.fold_search`: the end of the floppy branch through the
+                last floppy bracketing state, by continuation and Newton; central forces)
     """
 
     dgamma: float = 0.01

@@ -37,6 +37,11 @@ class CriticalStrain:
     bisection_stop  None, or the message of the ConvergenceError of the trial that ended the
                     bisection early
                     (gamma_c, bracket and width are those of the steps done)
+    search          the definition of gamma_c used: the protocol's ``search`` (bisection,
+                    interpolated: the bracket's midpoint; fold: the fold strain gamma*, with
+                    gamma_lo = gamma_hi = gamma*)
+    fold            search "fold": what the fold says (:func:`~lmpfiber.protocol.fold_search.fold_summary`:
+                    gamma_fold, gamma_threshold, K_fold, stable, residuals, cost); else None
     """
 
     direction: int
@@ -54,6 +59,8 @@ class CriticalStrain:
     cpu_seconds: dict[str, float] = field(default_factory=dict, compare=False)
     sweep_stop: str | None = None
     bisection_stop: str | None = None
+    search: str = "bisection"
+    fold: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

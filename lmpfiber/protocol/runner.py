@@ -14,7 +14,7 @@ and, with a journal, one journal entry (:mod:`lmpfiber.records.journal`).
 from __future__ import annotations
 
 import time
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
@@ -52,16 +52,23 @@ class Runner:
         return step.sigma(self.component)
 
     def relaxed(self, gamma: float | None, phase: str, direction: int, *,
-                settle: bool = False, resolved: bool = False) -> tuple[StepResult, bool]:
+                settle: bool = False, resolved: bool = False, guess: Any = None,
+                spent: tuple[float, float] = (0.0, 0.0)) -> tuple[StepResult, bool]:
         """Shear to ``gamma`` (None: stay) and relax; retry; record a row; return (step, rigid).
         ``settle``: a trial, which may be declared rigid once its stress has settled.
         ``resolved``: a sweep state, kept unconverged (no retries) when its stress is
-        resolved (:meth:`resolved`) and the protocol's ``keep_resolved`` is on."""
+        resolved (:meth:`resolved`) and the protocol's ``keep_resolved`` is on.
+        ``guess``: an engine state at ``gamma`` to relax from instead of the affine image of
+        the current state (the row's step, dGamma, still runs from the current state);
+        ``spent``: (wall, CPU) seconds that making the guess took, added to the row's."""
         if self.journal is not None and self.journal.replay:
             return self._replayed(gamma, phase, direction)
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter() - spent[0], time.process_time() - spent[1]
         resolved = resolved and self.p.keep_resolved
         start, start_gamma = self.engine.positions(), self.engine.gamma
+        if guess is not None:
+            self.engine.restore_state(guess)
+            gamma = None
         (step, settled), runs = self._relax(gamma, direction, settle, resolved)
         if not step.converged and not (resolved and self.resolved(step, direction)):
             self._fail(step, phase, direction, runs, t0, c0)

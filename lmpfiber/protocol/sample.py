@@ -22,27 +22,33 @@ from ..records.journal import Journal, fingerprint
 from .config import PHASES, Protocol
 from .results import BendingRun, CriticalStrain, SampleRun
 from .runner import Runner
+from .fold_search import refine_fold
 from .search import bracket, refine
 from .excess_sweep import critical_modulus, mark_excess, modulus, sides, sweep_from
 
 
 def one_direction(runner: Runner, direction: int, excess: np.ndarray, enough: int | None = None
                   ) -> tuple[CriticalStrain, np.ndarray | None]:
-    """Bracket, refine and sweep one direction from the current (gamma = 0) state; the
+    """Bracket, refine (or find the fold: ``search="fold"``) and sweep one direction from the current (gamma = 0) state; the
     sweep stops early once ``enough`` of its states converged (None: all of ``excess``).
     Returns the result and the bond tensions at the first converged sweep point
     (gamma_c+)."""
     first_row = len(runner.rows)
     b = bracket(runner, direction)
-    refine(runner, b)
+    fold = None
+    if runner.p.search == "fold":
+        fold = refine_fold(runner, b)
+    else:
+        refine(runner, b)
     spent = runner.rows[first_row:]
     gamma_c = b.gamma_c
     runner.engine.restore_state(b.floppy)
     sweep_start = len(runner.rows)
     at_critical, sweep_stop = sweep_from(runner, direction, gamma_c, excess, enough)
     done = runner.rows[first_row:] + [f for f in runner.failures if f["direction"] == direction]
+    phases = PHASES + (("fold",) if fold is not None else ())
     seconds, cpu_seconds = ({phase: sum(r[key] for r in done if r["phase"] == phase)
-                             for phase in PHASES} for key in ("seconds", "cpu_seconds"))
+                             for phase in phases} for key in ("seconds", "cpu_seconds"))
     gam, sig = modulus(runner.rows[sweep_start:], runner.component)
     mark_excess(runner.rows[first_row:], direction, gamma_c)
     result = CriticalStrain(
@@ -51,7 +57,7 @@ def one_direction(runner: Runner, direction: int, excess: np.ndarray, enough: in
         minimizations=sum(r["runs"] for r in spent),
         iterations=sum(r["iterations"] for r in spent), bisections=b.bisections,
         floppy_sigma_max=b.floppy_max, seconds=seconds, cpu_seconds=cpu_seconds,
-        sweep_stop=sweep_stop, bisection_stop=b.stop)
+        sweep_stop=sweep_stop, bisection_stop=b.stop, search=runner.p.search, fold=fold)
     return result, at_critical
 
 
