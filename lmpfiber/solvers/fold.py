@@ -50,6 +50,7 @@ class FoldSettings:
     corrections Gauss-Newton corrections allowed per continuation step
     max_steps   continuation steps before giving up
     newton      Newton iterations on the fold system
+    newton_tol  its tolerance on max |l - l0| (length), max |R^T s| / max |s| and a . s
     retries     continuations closer to the fold after a failed Newton (:func:`find_fold`)
     prox        damping of the fold system's displacement rows, relative to rho
     """
@@ -62,6 +63,7 @@ class FoldSettings:
     corrections: int = 10
     max_steps: int = 2000
     newton: int = 60
+    newton_tol: float = 1e-9
     retries: int = 2
     prox: float = 1e-6
 
@@ -203,13 +205,14 @@ def newton_fold(c: BondConstraints, x: np.ndarray, gamma: float, stress: np.ndar
                 direction: int, settings: FoldSettings = FoldSettings()
                 ) -> tuple[np.ndarray, float, np.ndarray, int]:
     """Newton on the fold system (:class:`FoldSystem`) from (x, gamma, s) near the fold, to
-    max |l - l0|, max |R^T s| / max |s| and |a . s - direction| all <= ``settings.tol``:
+    max |l - l0|, max |R^T s| / max |s| and |a . s - direction| all <= ``settings.newton_tol``:
     (flat x, gamma, s, iterations); ConvergenceError after ``settings.newton`` iterations.
 
     rho = 10 max |s| l0_max weighs the augmented term; the shift ``prox`` rho on the
     displacement rows damps the floppy modes that s does not reach (the parts of the network
-    that carry no stress stay where they are), ``settings.tol`` on the stress rows the
-    self-stresses the network had already."""
+    that carry no stress stay where they are), ``prox`` on the stress rows the
+    self-stresses the network had already. The damping makes the last iterations converge
+    linearly (the soft floppy modes that s stabilizes); a smaller one diverged."""
     system = FoldSystem(c)
     x, s = np.asarray(x, dtype=float).ravel(), np.asarray(stress, dtype=float)
     n, k = c.size, 1.0 / c.rest
@@ -220,7 +223,8 @@ def newton_fold(c: BondConstraints, x: np.ndarray, gamma: float, stress: np.ndar
         values, a, R = system.values(r, length, s, rho, settings.prox * rho, settings.prox)
         gx, gg = R.T @ s, float(a @ s) - direction
         residual, imbalance = float(np.abs(f).max()), float(np.abs(gx).max() / np.abs(s).max())
-        if residual <= settings.tol and imbalance <= settings.tol and abs(gg) <= settings.tol:
+        tol = settings.newton_tol
+        if residual <= tol and imbalance <= tol and abs(gg) <= tol:
             return x, gamma, s, it
         if it == settings.newton or not np.isfinite(residual):
             break

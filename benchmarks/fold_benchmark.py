@@ -1,0 +1,123 @@
+"""The fold side of ``critical_speed.py`` (run and table), and the comparisons it makes.
+
+``fold_critical``: :func:`lmpfiber.protocol.critical_strain` with ``search="fold"`` in a fresh
+LAMMPS engine (CPU of the whole call), then, from the bisection run's journal of the same
+sample when it exists: the fold from the bisection's final floppy state (the same floppy
+state as the bisection's gamma_c), and the fold's tensions against the bond tensions of the
+bisection's first sweep point (gamma_c + 1e-6): their correlation, relative difference and
+participation ratios psi.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pickle
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lmpfiber.engines.lammps import LammpsShear
+from lmpfiber.io.atomic import write_text_atomic
+from lmpfiber.models import triangular
+from lmpfiber.observables.forces import participation
+from lmpfiber.protocol import critical_strain, preset
+from lmpfiber.solvers.critical_state import find_fold
+
+
+def journal_entries(path: Path) -> list[dict]:
+    entries = []
+    with open(path, "rb") as f:
+        pickle.load(f)  # header
+        while True:
+            try:
+                entries.append(pickle.load(f))
+            except EOFError:
+                return entries
+
+
+def same_state_comparison(net, journal: Path, direction: int, threshold: float) -> dict:
+    """The fold from the bisection's final floppy state, and the tension patterns."""
+    entries = [e for e in journal_entries(journal) if "row" in e]
+    floppy = [e for e in entries if e["row"]["phase"] in ("bracketing", "bisection")
+              and not e["rigid"]]
+    sweep = [e for e in entries if e["row"]["phase"] == "sweep"]
+    last = floppy[-1]["state"]
+    c0 = time.process_time()
+    fold = find_fold(net, last.positions, last.gamma, direction)
+    out = {"lo_gamma_start": last.gamma, "lo_gamma_fold": fold.gamma,
+           "lo_gamma_threshold": fold.threshold_strain(threshold, direction),
+           "lo_K_fold": fold.modulus, "lo_stable": fold.stable,
+           "lo_cpu": time.process_time() - c0}
+    if sweep:
+        forces = sweep[0]["forces"]
+        predicted = fold.tensions * direction * (sweep[0]["row"]["gamma"] - fold.gamma)
+        out.update(tension_correlation=float(np.corrcoef(forces, predicted)[0, 1]),
+                   tension_rel_diff=float(np.linalg.norm(forces - predicted)
+                                          / np.linalg.norm(forces)),
+                   psi_protocol=participation(forces), psi_fold=participation(fold.tensions))
+    return out
+
+
+def fold_critical(W: int, z: float, seed: int, direction: int, scratch: Path) -> dict:
+    net = triangular(W=W, z=z, seed=seed)
+    p = preset("paper")
+    protocol = dataclasses.replace(p.protocol, search="fold")
+    c0 = time.process_time()
+    with LammpsShear(net, minimizer=p.minimizer) as engine:
+        result = critical_strain(engine, protocol, direction=direction)
+    cpu = time.process_time() - c0
+    found = {"cpu": cpu, "gamma_c": result.gamma_c, "K_c": result.K_c,
+             "iterations": result.iterations, "cpu_phases": result.cpu_seconds,
+             **{f"fold_{k}": v for k, v in result.fold.items()}}
+    journal = scratch / f"W{W}_z{z:g}_seed{seed}_d{direction:+d}_bisection.journal"
+    if journal.exists():
+        found.update(same_state_comparison(net, journal, direction, protocol.threshold))
+    return found
+
+
+def _exponent(n: list[float], cpu: list[float]) -> float:
+    """Least-squares slope of log CPU on log N."""
+    return float(np.polyfit(np.log(n), np.log(cpu), 1)[0]) if len(n) > 1 else float("nan")
+
+
+def write_table(out: Path, target: Path) -> None:
+    runs = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
+    by = {(r["W"], r["seed"], r["direction"], r["method"]): r for r in runs}
+    sizes = sorted({r["W"] for r in runs})
+    nodes = {W: triangular(W=W, z=3.3, seed=1).n_nodes for W in sizes}
+    lines = ["# CPU of gamma_c: bisection against the fold search", "",
+             "`python benchmarks/critical_speed.py table` (runs: `critical_speed.py run --method "
+             "bisection|fold`); triangular z = 3.3; CPU = process time of `critical_strain` "
+             "(one direction: gamma = 0, bracketing, gamma_c, the two K_c sweep points) on a "
+             "shared 2-core machine (load averages in the JSON files); per sample = both "
+             "directions, over the seeds where both methods ran both directions.", "",
+             "| W | N | seeds | bisection CPU/sample (s) | fold CPU/sample (s) | ratio | "
+             "max abs(gamma_thr - gamma_c(bis)) | max abs(gamma_fold(lo) - gamma_fold) | "
+             "max rel. K_c diff | stable folds | load (1-min avg, mean) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    exps: dict[str, tuple[list, list]] = {"bisection": ([], []), "fold": ([], [])}
+    for W in sizes:
+        seeds = sorted({s for (w, s, d, m) in by if w == W and all(
+            (W, s, d2, m2) in by for d2 in (1, -1) for m2 in ("bisection", "fold"))})
+        if not seeds:
+            continue
+        pairs = [(by[W, s, d, "bisection"], by[W, s, d, "fold"]) for s in seeds for d in (1, -1)]
+        cpu = {m: 2 * float(np.mean([p[i]["cpu"] for p in pairs]))
+               for i, m in enumerate(("bisection", "fold"))}
+        for m in cpu:
+            exps[m][0].append(nodes[W])
+            exps[m][1].append(cpu[m])
+        dthr = max(abs(f["fold_gamma_threshold"] - b["gamma_c"]) for b, f in pairs)
+        dlo = max(abs(f.get("lo_gamma_fold", np.nan) - f["fold_gamma_fold"]) for b, f in pairs)
+        dk = max(abs(f["K_c"] / b["K_c"] - 1) for b, f in pairs)
+        stable = sum(bool(f["fold_stable"]) for _, f in pairs)
+        load = np.mean([r["load_start"][0] for p in pairs for r in p])
+        lines.append(f"| {W} | {nodes[W]} | {','.join(map(str, seeds))} | {cpu['bisection']:.1f}"
+                     f" | {cpu['fold']:.1f} | {cpu['bisection'] / cpu['fold']:.1f} | {dthr:.2e} "
+                     f"| {dlo:.2e} | {dk:.2e} | {stable}/{len(pairs)} | {load:.1f} |")
+    lines += ["", "Cost exponents (CPU per sample ~ N^x, least squares over the rows): "
+              + ", ".join(f"{m} x = {_exponent(*exps[m]):.2f}" for m in exps), ""]
+    write_text_atomic(target, "\n".join(lines) + "\n")
+    print("\n".join(lines))
