@@ -57,3 +57,21 @@ def deformed(positions: np.ndarray, box: Box, a: int, b: int, eps: float) -> tup
     h = f @ box.matrix
     tilts = (h[0, 1], 0.0, 0.0) if box.dim == 2 else (h[0, 1], h[0, 2], h[1, 2])
     return positions @ f.T, Box(tuple(np.diag(h)), tilts)
+
+
+def zigzag_chain(n: int = 8, a: float = 0.15, side: float = 4.0) -> Network:
+    """A periodic chain of n bonds through the box along y, zig-zag with amplitude a: floppy
+    until shear pulls it straight at gamma_c = sqrt((L_c/L_y)^2 - 1) (0.6 for the defaults)."""
+    y = np.arange(n) * side / n
+    x = 1.0 + a * (-1.0) ** np.arange(n)
+    bonds = [(k, (k + 1) % n) for k in range(n)]
+    rest = np.full(n, np.hypot(side / n, 2 * a))
+    return Network(np.c_[x, y], Box((side, side)), bonds, rest)
+
+
+def chain_stress(gamma: np.ndarray, net: Network) -> np.ndarray:
+    """Exact sigma_xy of the taut chain: f gamma / (Lx sqrt(1 + gamma^2)), f = L/L_c - 1."""
+    lx, ly = net.box.lengths
+    length = ly * np.sqrt(1 + gamma ** 2)
+    f = np.maximum(length / net.rest_lengths.sum() - 1.0, 0.0)
+    return np.sign(gamma) * f * np.abs(gamma) / (lx * np.sqrt(1 + gamma ** 2))

@@ -129,6 +129,8 @@ def continue_branch(c: BondConstraints, x: np.ndarray, gamma: float, direction: 
         moved, ok, made = project(c, solver, trial, gamma + direction * h, s.path_tol,
                                   s.corrections)
         factorizations += made
+        if ok and _jumped(c, r, moved, gamma + direction * h, direction * h):
+            ok = False
         if ok:
             x, gamma, steps = moved, gamma + direction * h, steps + 1
             h = 2.0 * h if made <= 3 else h
@@ -136,6 +138,16 @@ def continue_branch(c: BondConstraints, x: np.ndarray, gamma: float, direction: 
             h = 0.25 * h
     stress = direction * y / float(a @ y)
     return Branch(x, gamma, stress, float(np.linalg.norm(tangent)), steps, factorizations)
+
+
+def _jumped(c: BondConstraints, r: np.ndarray, x: np.ndarray, gamma: float, dgamma: float
+            ) -> bool:
+    """Did a bond change its periodic image in a step (from bond vectors r, by a strain
+    dgamma, to flat x at gamma)? Its vector then moves by more than a quarter of its rest
+    length: not a motion along the floppy manifold but a jump across the box."""
+    moved = affine(r.ravel(), dgamma, c.dim).reshape(r.shape)
+    return bool(np.any(np.linalg.norm(c.geometry(x, gamma)[0] - moved, axis=1)
+                       > 0.25 * c.rest))
 
 
 class FoldSystem:

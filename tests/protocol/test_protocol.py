@@ -28,6 +28,8 @@ from lmpfiber.protocol import (
     run_sample,
 )
 
+from networks import chain_stress, zigzag_chain
+
 
 class Analytic:
     """Engine with sigma_xy = s K_c (|gamma| - gamma_c)+ (s = sign gamma), affine positions.
@@ -348,24 +350,6 @@ def test_finite_differences_recover_jump_and_power_law():
     # mirrored sweep (negative shear): gamma decreasing, sigma negative, same K
     np.testing.assert_allclose(differential_modulus(-gamma, -sigma), K)
     assert np.isnan(critical_modulus(gamma[:1], sigma[:1]))
-
-
-def zigzag_chain(n: int = 8, a: float = 0.15, side: float = 4.0) -> Network:
-    """A periodic chain of n bonds through the box along y, zig-zag with amplitude a: floppy
-    until shear pulls it straight at gamma_c = sqrt((L_c/L_y)^2 - 1) (0.6 for the defaults)."""
-    y = np.arange(n) * side / n
-    x = 1.0 + a * (-1.0) ** np.arange(n)
-    bonds = [(k, (k + 1) % n) for k in range(n)]
-    rest = np.full(n, np.hypot(side / n, 2 * a))
-    return Network(np.c_[x, y], Box((side, side)), bonds, rest)
-
-
-def chain_stress(gamma: np.ndarray, net: Network) -> np.ndarray:
-    """Exact sigma_xy of the taut chain: f gamma / (Lx sqrt(1 + gamma^2)), f = L/L_c - 1."""
-    lx, ly = net.box.lengths
-    length = ly * np.sqrt(1 + gamma ** 2)
-    f = np.maximum(length / net.rest_lengths.sum() - 1.0, 0.0)
-    return np.sign(gamma) * f * np.abs(gamma) / (lx * np.sqrt(1 + gamma ** 2))
 
 
 def test_chain_gamma_c_K_c_and_sweep_exact_with_lammps():
