@@ -16,7 +16,8 @@ floppy motion can undo. Hence
   strain on the floppy manifold, and the state just above it a minimum, not a saddle.
 
 :func:`find_fold` runs the continuation and Newton of :mod:`.fold` and returns a
-:class:`Fold` with these.
+:class:`Fold` with these; it passes folds that are not prestress stable (saddles of the
+strain on the floppy manifold, beyond which the branch goes on).
 """
 
 from __future__ import annotations
@@ -29,9 +30,10 @@ from ..errors import ConvergenceError
 from ..physics.conventions import MU
 from ..physics.energy import HessianPattern
 from ..physics.network import Network
-from .constraints import BondConstraints
+from .constraints import BondConstraints, affine
 from .factorization import ShiftedHessian
 from .fold import FoldSettings, continue_branch, newton_fold
+from .polish import polish_bonds
 
 #: Shift of the Hessian solves and checks, in units of the stiffest bond mu / l0_min.
 SHIFT = 1e-12
@@ -47,8 +49,8 @@ class Fold:
     modulus      K_c = e*^T K e* / V (energy / length^dim)
     stable       the state just above is a minimum (prestress stability, module docstring)
     residual     max |l - l0| at the fold (length); ``imbalance`` max |R^T t| / max |t|
-    handover     strain where the continuation handed over to Newton
-    steps, newton  continuation steps and Newton iterations
+    handover     strain where the (last) continuation handed over to Newton
+    steps, newton  continuation steps and Newton iterations (every pass)
     factorizations  sparse factorizations made (continuation, Newton, response)
     """
 
@@ -109,20 +111,49 @@ def critical_response(c: BondConstraints, x: np.ndarray, gamma: float, direction
 def find_fold(network: Network, positions: np.ndarray, gamma: float, direction: int, *,
               mu: float = MU, settings: FoldSettings = FoldSettings(),
               excess: float = 1e-6) -> Fold:
-    """The fold of the floppy branch through the floppy state (``positions`` (N, dim),
-    ``gamma``) in the shear ``direction``: continuation, Newton on the fold system, and the
-    response just above (:func:`critical_response`, stability at ``excess``). Where Newton
-    does not converge the continuation goes on from where it stopped with a 100x smaller
-    ``min_step``, ``settings.retries`` times; ConvergenceError if the start is not floppy or
-    Newton does not converge then."""
+    """The end of the floppy branch through the floppy state (``positions`` (N, dim),
+    ``gamma``) in the shear ``direction``: :func:`fold_point`, then the response just above
+    (:func:`critical_response`, stability at ``excess``). A fold that is not prestress
+    stable is a saddle of the strain on the floppy manifold, not the branch's end: the state
+    sheared by s ``excess`` from it is relaxed (:func:`polish_bonds`), and if that is floppy
+    the branch is followed on from there, at most ``settings.escapes`` times. ``steps``,
+    ``newton`` and ``factorizations`` of the result count every pass."""
     c = BondConstraints(network)
+    x, steps, newton, factorizations = np.asarray(positions, dtype=float), 0, 0, 0
+    for escape in range(settings.escapes + 1):
+        x_f, gamma_f, handover, counts = fold_point(c, x, gamma, direction, settings)
+        steps, newton, factorizations = (a + b for a, b in zip((steps, newton, factorizations),
+                                                                counts))
+        tensions, modulus, stable, imbalance = critical_response(c, x_f, gamma_f, direction,
+                                                                 mu, excess)
+        factorizations += 3
+        if stable or escape == settings.escapes:
+            break
+        gamma = gamma_f + direction * excess
+        up = affine(x_f, direction * excess, c.dim).reshape(-1, c.dim)
+        x, *_ = polish_bonds(network, up, c.box(gamma), mu=mu, ftol=1e-13, maxiter=2000)
+        if np.abs(c.residual(x.ravel(), gamma)).max() > settings.start_tol:
+            break  # rigid above the saddle after all: its fold stands
+    residual = float(np.abs(c.residual(x_f, gamma_f)).max())
+    return Fold(x_f.reshape(-1, c.dim), float(gamma_f), tensions, modulus, stable, residual,
+                imbalance, float(handover), steps, newton, factorizations)
+
+
+def fold_point(c: BondConstraints, positions: np.ndarray, gamma: float, direction: int,
+               settings: FoldSettings) -> tuple[np.ndarray, float, float, tuple[int, int, int]]:
+    """Continuation and Newton on the fold system: (flat x*, gamma*, the handover strain,
+    (steps, Newton iterations, factorizations)). Where Newton does not converge the
+    continuation goes on from where it stopped with a 100x smaller ``min_step``,
+    ``settings.retries`` times; ConvergenceError if the start is not floppy or Newton does
+    not converge then."""
     branch = continue_branch(c, positions, gamma, direction, settings)
     steps, factorizations = branch.steps, branch.factorizations
     for retry in range(settings.retries + 1):
         try:
             x, gamma_f, _, iterations = newton_fold(c, branch.x, branch.gamma, branch.stress,
                                                     direction, settings)
-            break
+            return x, gamma_f, branch.gamma, (steps, iterations,
+                                             factorizations + iterations + 1)
         except ConvergenceError:  # not yet in Newton's basin: continue closer to the fold
             factorizations += settings.newton
             if retry == settings.retries:
@@ -130,8 +161,3 @@ def find_fold(network: Network, positions: np.ndarray, gamma: float, direction: 
             settings = replace(settings, min_step=settings.min_step / 100, step=1e-9)
             branch = continue_branch(c, branch.x, branch.gamma, direction, settings)
             steps, factorizations = steps + branch.steps, factorizations + branch.factorizations
-    tensions, modulus, stable, imbalance = critical_response(c, x, gamma_f, direction, mu,
-                                                             excess)
-    residual = float(np.abs(c.residual(x, gamma_f)).max())
-    return Fold(x.reshape(-1, c.dim), float(gamma_f), tensions, modulus, stable, residual,
-                imbalance, branch.gamma, steps, iterations, factorizations + iterations + 2)

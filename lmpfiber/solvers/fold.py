@@ -51,7 +51,8 @@ class FoldSettings:
     max_steps   continuation steps before giving up
     newton      Newton iterations on the fold system
     newton_tol  its tolerance on max |l - l0| (length), max |R^T s| / max |s| and a . s
-    retries     continuations closer to the fold after a failed Newton (:func:`find_fold`)
+    retries     continuations closer to the fold after a failed Newton
+    escapes     saddles passed (folds that are not prestress stable)
     prox        damping of the fold system's displacement rows, relative to rho
     """
 
@@ -65,6 +66,7 @@ class FoldSettings:
     newton: int = 60
     newton_tol: float = 1e-9
     retries: int = 2
+    escapes: int = 5
     prox: float = 1e-6
 
 
