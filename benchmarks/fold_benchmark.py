@@ -117,6 +117,17 @@ def write_table(out: Path, target: Path) -> None:
         lines.append(f"| {W} | {nodes[W]} | {','.join(map(str, seeds))} | {cpu['bisection']:.1f}"
                      f" | {cpu['fold']:.1f} | {cpu['bisection'] / cpu['fold']:.1f} | {dthr:.2e} "
                      f"| {dlo:.2e} | {dk:.2e} | {stable}/{len(pairs)} | {load:.1f} |")
+    lines += ["", "Fold runs without a bisection run of the same sample here (CPU of one "
+              "direction, its fold search's part, the fold's stability):", "",
+              "| W | seed | direction | fold CPU (s) | of it the fold search (s) | continuation "
+              "steps | gamma_c | K_c (sweep) | K_fold | stable | load |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r['W']} | {r['seed']} | {r['direction']:+d} | {r['cpu']:.1f} | "
+              f"{r['fold_cpu_seconds']:.1f} | {r['fold_steps']} | {r['gamma_c']:.10f} | "
+              f"{r['K_c']:.5f} | {r['fold_K_fold']:.5f} | {r['fold_stable']} | "
+              f"{r['load_start'][0]:.1f} |"
+              for (W, s, d, m), r in sorted(by.items())
+              if m == "fold" and (W, s, d, "bisection") not in by]
     lines += ["", "Cost exponents (CPU per sample ~ N^x, least squares over the rows): "
               + ", ".join(f"{m} x = {_exponent(*exps[m]):.2f}" for m in exps), ""]
     write_text_atomic(target, "\n".join(lines) + "\n")
