@@ -33,6 +33,7 @@ import numpy as np
 from scipy import stats
 
 from lmpfiber.engines.reference import ReferenceShear
+from lmpfiber.errors import ConvergenceError
 from lmpfiber.io.atomic import write_text_atomic
 from lmpfiber.models import triangular
 from lmpfiber.protocol import preset
@@ -48,8 +49,12 @@ THRESHOLD = preset("paper").protocol.threshold
 
 
 def fold_entry(net, positions, gamma: float) -> dict:
+    """The fold from (positions, gamma), or {"error": ...} where it does not converge."""
     c0 = time.process_time()
-    fold = find_fold(net, positions, gamma, 1)
+    try:
+        fold = find_fold(net, positions, gamma, 1)
+    except ConvergenceError as err:
+        return {"gamma_start": gamma, "error": str(err), "cpu": time.process_time() - c0}
     return {"gamma_start": gamma, "gamma_fold": fold.gamma,
             "gamma_threshold": fold.threshold_strain(THRESHOLD, 1), "K_fold": fold.modulus,
             "stable": fold.stable, "residual": fold.residual, "steps": fold.steps,
@@ -110,7 +115,8 @@ def _row(W: int, rs: list[dict]) -> str:
     Kb = np.array([r["fire_bisection"]["K_c"] for r in rs])
     cells = [f"{W}", f"{len(rs)}", f"{gb.mean():.5f} ({gb.std(ddof=1):.5f})", f"{Kb.mean():.4f}"]
     for k in BRANCHES:
-        have = [r for r in rs if k in r]
+        failed = sum(k in r and "error" in r[k] for r in rs)
+        have = [r for r in rs if k in r and "error" not in r[k]]
         if len(have) < 2:
             cells.append("-")
             continue
@@ -119,9 +125,11 @@ def _row(W: int, rs: list[dict]) -> str:
         unstable = sum(not r[k]["stable"] for r in have)
         cells.append(f"{len(have)}: {g.mean():+.1e} ({g.std(ddof=1):.1e}), "
                      f"{int((abs(g) > 1e-6).sum())} off > 1e-6, <K_c> {K.mean():.4f}"
-                     + (f", {unstable} unstable" if unstable else ""))
-    g = np.array([r["fire_fold"]["gamma_threshold"] for r in rs])
-    K = np.array([r["fire_fold"]["K_fold"] for r in rs])
+                     + (f", {unstable} unstable" if unstable else "")
+                     + (f", {failed} not converged" if failed else ""))
+    ok = [r for r in rs if "error" not in r["fire_fold"]]
+    g = np.array([r["fire_fold"]["gamma_threshold"] for r in ok])
+    K = np.array([r["fire_fold"]["K_fold"] for r in ok])
     p = (stats.ks_2samp(g, gb).pvalue, stats.ks_2samp(K, Kb).pvalue)
     se = [abs(np.mean(a) - np.mean(b)) / np.sqrt(np.var(b, ddof=1) / len(b))
           for a, b in ((g, gb), (K, Kb))]
@@ -148,7 +156,8 @@ def table(_: argparse.Namespace) -> None:
               "| W | seed | bisection | FIRE fold | L-BFGS fold | min-norm fold |",
               "|---|---|---|---|---|---|"]
     lines += [f"| {r['W']} | {r['seed']} | {r['fire_bisection']['gamma_c']:.8f} | "
-              + " | ".join(f"{r[k]['gamma_threshold']:.8f}" if k in r else "-" for k in BRANCHES)
+              + " | ".join(f"{r[k]['gamma_threshold']:.8f}" if "gamma_threshold" in r.get(k, {})
+                           else ("not converged" if k in r else "-") for k in BRANCHES)
               + " |" for r in sorted(runs, key=lambda r: (r["W"], r["seed"]))]
     write_text_atomic(HERE / "results" / "branch_dependence.md", "\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -104,6 +104,8 @@ def write_table(out: Path, target: Path) -> None:
         if not seeds:
             continue
         pairs = [(by[W, s, d, "bisection"], by[W, s, d, "fold"]) for s in seeds for d in (1, -1)]
+        failed = sum("fold_error" in f for _, f in pairs)
+        pairs = [(b, f) for b, f in pairs if "fold_error" not in f]
         cpu = {m: 2 * float(np.mean([p[i]["cpu"] for p in pairs]))
                for i, m in enumerate(("bisection", "fold"))}
         for m in cpu:
@@ -112,11 +114,12 @@ def write_table(out: Path, target: Path) -> None:
         dthr = max(abs(f["fold_gamma_threshold"] - b["gamma_c"]) for b, f in pairs)
         dlo = max(abs(f.get("lo_gamma_fold", np.nan) - f["fold_gamma_fold"]) for b, f in pairs)
         dk = max(abs(f["K_c"] / b["K_c"] - 1) for b, f in pairs)
-        stable = sum(bool(f["fold_stable"]) for _, f in pairs)
+        stable = f"{sum(bool(f['fold_stable']) for _, f in pairs)}" + (
+            f" ({failed} not converged: bisection)" if failed else "")
         load = np.mean([r["load_start"][0] for p in pairs for r in p])
         lines.append(f"| {W} | {nodes[W]} | {','.join(map(str, seeds))} | {cpu['bisection']:.1f}"
                      f" | {cpu['fold']:.1f} | {cpu['bisection'] / cpu['fold']:.1f} | {dthr:.2e} "
-                     f"| {dlo:.2e} | {dk:.2e} | {stable}/{len(pairs)} | {load:.1f} |")
+                     f"| {dlo:.2e} | {dk:.2e} | {stable}/{len(pairs) + failed} | {load:.1f} |")
     lines += ["", "Fold runs without a bisection run of the same sample here (CPU of one "
               "direction, its fold search's part, the fold's stability):", "",
               "| W | seed | direction | fold CPU (s) | of it the fold search (s) | continuation "
@@ -127,7 +130,7 @@ def write_table(out: Path, target: Path) -> None:
               f"{r['K_c']:.5f} | {r['fold_K_fold']:.5f} | {r['fold_stable']} | "
               f"{r['load_start'][0]:.1f} |"
               for (W, s, d, m), r in sorted(by.items())
-              if m == "fold" and (W, s, d, "bisection") not in by]
+              if m == "fold" and (W, s, d, "bisection") not in by and "fold_error" not in r]
     lines += ["", "Cost exponents (CPU per sample ~ N^x, least squares over the rows): "
               + ", ".join(f"{m} x = {_exponent(*exps[m]):.2f}" for m in exps), ""]
     write_text_atomic(target, "\n".join(lines) + "\n")

@@ -41,7 +41,9 @@ class CriticalStrain:
                     interpolated: the bracket's midpoint; fold: the fold strain gamma*, with
                     gamma_lo = gamma_hi = gamma*)
     fold            search "fold": what the fold says (:func:`~lmpfiber.protocol.fold_search.fold_summary`:
-                    gamma_fold, gamma_threshold, K_fold, stable, residuals, cost); else None
+                    gamma_fold, gamma_threshold, K_fold, stable, residuals, cost); where the
+                    fold search did not converge {"error": message} and search "bisection"
+                    (the bisection found gamma_c); else None
     """
 
     direction: int

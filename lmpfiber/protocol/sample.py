@@ -15,7 +15,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..engines.base import ShearEngine
-from ..errors import ParameterError
+from ..errors import ConvergenceError, ParameterError
 from ..observables import force_histogram
 from ..physics.bending import reduced_kappa
 from ..records.journal import Journal, fingerprint
@@ -29,16 +29,21 @@ from .excess_sweep import critical_modulus, mark_excess, modulus, sides, sweep_f
 
 def one_direction(runner: Runner, direction: int, excess: np.ndarray, enough: int | None = None
                   ) -> tuple[CriticalStrain, np.ndarray | None]:
-    """Bracket, refine (or find the fold: ``search="fold"``) and sweep one direction from the current (gamma = 0) state; the
+    """Bracket, refine (or find the fold: ``search="fold"``; where the fold search does not
+    converge, the bisection, with the error in ``CriticalStrain.fold``) and sweep one direction from the current (gamma = 0) state; the
     sweep stops early once ``enough`` of its states converged (None: all of ``excess``).
     Returns the result and the bond tensions at the first converged sweep point
     (gamma_c+)."""
     first_row = len(runner.rows)
     b = bracket(runner, direction)
-    fold = None
-    if runner.p.search == "fold":
-        fold = refine_fold(runner, b)
-    else:
+    fold, search = None, runner.p.search
+    if search == "fold":
+        try:
+            fold = refine_fold(runner, b)
+        except ConvergenceError as err:  # the reference definition instead, and why
+            fold, search = {"error": str(err)}, "bisection"
+            runner.engine.restore_state(b.floppy)
+    if search != "fold":
         refine(runner, b)
     spent = runner.rows[first_row:]
     gamma_c = b.gamma_c
@@ -46,7 +51,7 @@ def one_direction(runner: Runner, direction: int, excess: np.ndarray, enough: in
     sweep_start = len(runner.rows)
     at_critical, sweep_stop = sweep_from(runner, direction, gamma_c, excess, enough)
     done = runner.rows[first_row:] + [f for f in runner.failures if f["direction"] == direction]
-    phases = PHASES + (("fold",) if fold is not None else ())
+    phases = PHASES + (("fold",) if search == "fold" else ())
     seconds, cpu_seconds = ({phase: sum(r[key] for r in done if r["phase"] == phase)
                              for phase in phases} for key in ("seconds", "cpu_seconds"))
     gam, sig = modulus(runner.rows[sweep_start:], runner.component)
@@ -57,7 +62,7 @@ def one_direction(runner: Runner, direction: int, excess: np.ndarray, enough: in
         minimizations=sum(r["runs"] for r in spent),
         iterations=sum(r["iterations"] for r in spent), bisections=b.bisections,
         floppy_sigma_max=b.floppy_max, seconds=seconds, cpu_seconds=cpu_seconds,
-        sweep_stop=sweep_stop, bisection_stop=b.stop, search=runner.p.search, fold=fold)
+        sweep_stop=sweep_stop, bisection_stop=b.stop, search=search, fold=fold)
     return result, at_critical
 
 

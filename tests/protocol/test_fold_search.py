@@ -71,3 +71,18 @@ def test_fold_search_with_the_reference_engine_and_placed_states():
 def test_fold_search_refuses_bending():
     with pytest.raises(ParameterError, match="central-force"):
         critical_strain(ReferenceShear(triangular(W=6, z=3.3, seed=1), kappa=1e-3), CHAIN)
+
+
+def test_a_fold_search_that_does_not_converge_falls_back_to_the_bisection(monkeypatch):
+    import lmpfiber.protocol.fold_search as fold_search
+    from lmpfiber.errors import ConvergenceError
+
+    def fails(*args, **kwargs):
+        raise ConvergenceError("Newton on the fold system did not converge")
+
+    monkeypatch.setattr(fold_search, "find_fold", fails)
+    net = zigzag_chain()
+    with LammpsShear(net) as sim:
+        c = critical_strain(sim, CHAIN)
+    assert c.search == "bisection" and "did not converge" in c.fold["error"]
+    assert c.bisections == CHAIN.bisections and c.gamma_c == pytest.approx(0.6, abs=1e-7)
