@@ -106,59 +106,75 @@ def run(args: argparse.Namespace) -> None:
                             for k, v in record.items() if isinstance(v, dict)}, flush=True)
 
 
-BRANCHES = ("fire_fold", "lbfgs_fold", "minimum_norm_fold")
+BRANCHES = {"fire_fold": "fold from FIRE's bracketing state",
+            "lbfgs_fold": "fold from L-BFGS's bracketing state",
+            "minimum_norm_fold": "minimum-norm fold from gamma = 0"}
 
 
-def _row(W: int, rs: list[dict]) -> str:
-    """Per size: means, branch differences against the bisection, KS of the FIRE fold."""
-    gb = np.array([r["fire_bisection"]["gamma_c"] for r in rs])
-    Kb = np.array([r["fire_bisection"]["K_c"] for r in rs])
-    cells = [f"{W}", f"{len(rs)}", f"{gb.mean():.5f} ({gb.std(ddof=1):.5f})", f"{Kb.mean():.4f}"]
-    for k in BRANCHES:
-        failed = sum(k in r and "error" in r[k] for r in rs)
-        have = [r for r in rs if k in r and "error" not in r[k]]
-        if len(have) < 2:
-            cells.append("-")
-            continue
-        g = np.array([r[k]["gamma_threshold"] - r["fire_bisection"]["gamma_c"] for r in have])
-        K = np.array([r[k]["K_fold"] for r in have])
-        unstable = sum(not r[k]["stable"] for r in have)
-        cells.append(f"{len(have)}: {g.mean():+.1e} ({g.std(ddof=1):.1e}), "
-                     f"{int((abs(g) > 1e-6).sum())} off > 1e-6, <K_c> {K.mean():.4f}"
-                     + (f", {unstable} unstable" if unstable else "")
-                     + (f", {failed} not converged" if failed else ""))
-    ok = [r for r in rs if "error" not in r["fire_fold"]]
-    g = np.array([r["fire_fold"]["gamma_threshold"] for r in ok])
-    K = np.array([r["fire_fold"]["K_fold"] for r in ok])
-    p = (stats.ks_2samp(g, gb).pvalue, stats.ks_2samp(K, Kb).pvalue)
-    se = [abs(np.mean(a) - np.mean(b)) / np.sqrt(np.var(b, ddof=1) / len(b))
-          for a, b in ((g, gb), (K, Kb))]
-    cells += [f"{p[0]:.3f}, {p[1]:.3f}", f"{se[0]:.2f}, {se[1]:.2f}"]
-    return "| " + " | ".join(cells) + " |"
+def _reference_row(W: int, rs: list[dict]) -> str:
+    """The bisection (FIRE, today's protocol) over the networks of one size."""
+    g = np.array([r["fire_bisection"]["gamma_c"] for r in rs])
+    K = np.array([r["fire_bisection"]["K_c"] for r in rs])
+    return (f"| {W} | bisection (FIRE, the reference) | {len(rs)} | <gamma_c> {g.mean():.5f} "
+            f"(std {g.std(ddof=1):.5f}, SE {g.std(ddof=1) / np.sqrt(len(g)):.5f}) | - | "
+            f"{K.mean():.4f} (std {K.std(ddof=1):.4f}) | - | - |")
+
+
+def _branch_row(W: int, rs: list[dict], key: str) -> str | None:
+    """One branch against the bisection on the networks where its fold converged: the
+    differences of gamma_thr, <K_c>, two-sample KS p-values and |mean difference| / SE (the
+    bisection's standard error over the same networks)."""
+    failed = sum(key in r and "error" in r[key] for r in rs)
+    have = [r for r in rs if key in r and "error" not in r[key]]
+    if len(have) < 2:
+        return None
+    gb = np.array([r["fire_bisection"]["gamma_c"] for r in have])
+    Kb = np.array([r["fire_bisection"]["K_c"] for r in have])
+    g = np.array([r[key]["gamma_threshold"] for r in have])
+    K = np.array([r[key]["K_fold"] for r in have])
+    d = g - gb
+    p = [stats.ks_2samp(a, b).pvalue for a, b in ((g, gb), (K, Kb))]
+    se = [abs(a.mean() - b.mean()) / (b.std(ddof=1) / np.sqrt(len(b))) for a, b in
+          ((g, gb), (K, Kb))]
+    unstable = sum(not r[key]["stable"] for r in have)
+    count = f"{len(have)}" + (f" (+{failed} not converged)" if failed else "") + (
+        f", {unstable} unstable" if unstable else "")
+    return (f"| {W} | {BRANCHES[key]} | {count} | {d.mean():+.1e} (std {d.std(ddof=1):.1e}, "
+            f"min {d.min():+.1e}, max {d.max():+.1e}) | {int((abs(d) > 1e-6).sum())} | "
+            f"{K.mean():.4f} against {Kb.mean():.4f} ({K.mean() / Kb.mean() - 1:+.1%}) | "
+            f"{p[0]:.3f}, {p[1]:.3f} | {se[0]:.2f}, {se[1]:.2f} |")
+
+
+def _network_row(r: dict) -> str:
+    cells = [f"{r[k]['gamma_threshold']:.8f}" if "gamma_threshold" in r.get(k, {})
+             else ("not converged" if k in r else "-") for k in BRANCHES]
+    return (f"| {r['W']} | {r['seed']} | {r['fire_bisection']['gamma_c']:.8f} | "
+            + " | ".join(cells) + " |")
 
 
 def table(_: argparse.Namespace) -> None:
     runs = [json.loads(p.read_text()) for p in sorted(OUT.glob("*.json"))]
-    runs = [r for r in runs if "fire_fold" in r]
+    runs = [r for r in runs if "fire_bisection" in r]
     lines = ["# gamma_c and K_c on three branches (positive shear, triangular z = 3.3)", "",
-             "`python benchmarks/branch_dependence.py table`. Each fold's gamma_thr = gamma* + "
-             "threshold / K_c (what the bisection measures on the same branch) minus the "
-             "bisection's gamma_c of the same network: mean (std) over the networks where the "
-             "branch was computed, and how many differ by more than 1e-6; <K_c> of the folds "
-             "is e*^T K e* / V. KS: scipy.stats.ks_2samp of the FIRE fold's gamma_thr and K_c "
-             "against the bisection's gamma_c and K_c; mean diff / SE: the difference of the "
-             "means over the bisection's standard error.", "",
-             "| W | networks | <gamma_c> bisection (std) | <K_c> bisection | FIRE fold | L-BFGS "
-             "fold | min-norm fold from gamma = 0 | KS p (gamma_c, K_c) | mean diff / SE "
-             "(gamma_c, K_c) |", "|---|---|---|---|---|---|---|---|---|"]
-    lines += [_row(W, [r for r in runs if r["W"] == W]) for W in sorted({r["W"] for r in runs})]
+             "`python benchmarks/branch_dependence.py table` (runs: `branch_dependence.py "
+             "run`). Per branch, over the networks where its fold converged: gamma_thr = "
+             "gamma* + threshold / K_c (what the bisection measures on the same branch) minus "
+             "the bisection's gamma_c of the same network, and on how many networks the two "
+             "differ by more than 1e-6; <K_c> of the folds (e*^T K e* / V) against the "
+             "bisection's (its sweep) on the same networks; KS: scipy.stats.ks_2samp p-values "
+             "of the branch's gamma_thr and K_c against the bisection's; |mean difference| / "
+             "SE: over the bisection's standard error on the same networks.", "",
+             "| W | branch | networks | gamma_thr - gamma_c(bisection): mean (std, min, max) "
+             "| off by > 1e-6 | <K_c> | KS p (gamma_c, K_c) | mean diff / SE (gamma_c, K_c) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for W in sorted({r["W"] for r in runs}):
+        rs = [r for r in runs if r["W"] == W]
+        lines.append(_reference_row(W, rs))
+        lines += [row for key in BRANCHES if (row := _branch_row(W, rs, key)) is not None]
     lines += ["", "Per network (gamma_thr of each fold; the bisection's gamma_c):", "",
-              "| W | seed | bisection | FIRE fold | L-BFGS fold | min-norm fold |",
+              "| W | seed | bisection | " + " | ".join(BRANCHES.values()) + " |",
               "|---|---|---|---|---|---|"]
-    lines += [f"| {r['W']} | {r['seed']} | {r['fire_bisection']['gamma_c']:.8f} | "
-              + " | ".join(f"{r[k]['gamma_threshold']:.8f}" if "gamma_threshold" in r.get(k, {})
-                           else ("not converged" if k in r else "-") for k in BRANCHES)
-              + " |" for r in sorted(runs, key=lambda r: (r["W"], r["seed"]))]
+    lines += [_network_row(r) for r in sorted(runs, key=lambda r: (r["W"], r["seed"]))]
     write_text_atomic(HERE / "results" / "branch_dependence.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
 

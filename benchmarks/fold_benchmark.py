@@ -82,56 +82,93 @@ def _exponent(n: list[float], cpu: list[float]) -> float:
     return float(np.polyfit(np.log(n), np.log(cpu), 1)[0]) if len(n) > 1 else float("nan")
 
 
+def _pairs(by: dict, W: int) -> tuple[list[int], list[tuple[dict, dict]]]:
+    """The seeds of size W where both methods ran both directions, and their run pairs."""
+    seeds = sorted({s for (w, s, d, m) in by if w == W and all(
+        (W, s, d2, m2) in by for d2 in (1, -1) for m2 in ("bisection", "fold"))})
+    return seeds, [(by[W, s, d, "bisection"], by[W, s, d, "fold"]) for s in seeds
+                   for d in (1, -1)]
+
+
+def _cost_row(W: int, n: int, seeds: list[int], pairs: list, exps: dict) -> str:
+    """CPU per sample of both methods, their ratio and the gamma_c and K_c differences."""
+    failed = sum("fold_error" in f for _, f in pairs)
+    pairs = [(b, f) for b, f in pairs if "fold_error" not in f]
+    cpu = {m: 2 * float(np.mean([p[i]["cpu"] for p in pairs]))
+           for i, m in enumerate(("bisection", "fold"))}
+    for m in cpu:
+        exps[m][0].append(n)
+        exps[m][1].append(cpu[m])
+    dthr = max(abs(f["fold_gamma_threshold"] - b["gamma_c"]) for b, f in pairs)
+    dlo = max(abs(f.get("lo_gamma_fold", np.nan) - f["fold_gamma_fold"]) for b, f in pairs)
+    dk = max(abs(f["K_c"] / b["K_c"] - 1) for b, f in pairs)
+    stable = f"{sum(bool(f['fold_stable']) for _, f in pairs)}" + (
+        f" ({failed} not converged: bisection)" if failed else "")
+    load = np.mean([r["load_start"][0] for p in pairs for r in p])
+    return (f"| {W} | {n} | {','.join(map(str, seeds))} | {cpu['bisection']:.1f} | "
+            f"{cpu['fold']:.1f} | {cpu['bisection'] / cpu['fold']:.1f} | {dthr:.2e} | "
+            f"{dlo:.2e} | {dk:.2e} | {stable}/{len(pairs) + failed} | {load:.1f} |")
+
+
+def _phase_row(W: int, n: int, pairs: list, exps: dict) -> str:
+    """Mean CPU per direction of each phase, and the fold search's continuation steps."""
+    pairs = [(b, f) for b, f in pairs if "fold_error" not in f]
+    mean = {(i, k): float(np.mean([p[i]["cpu_phases"].get(k, 0.0) for p in pairs]))
+            for i in (0, 1) for k in ("bracketing", "bisection", "fold", "sweep")}
+    for key, i, phase in (("bisection search", 0, "bisection"), ("fold search", 1, "fold")):
+        exps[key][0].append(n)
+        exps[key][1].append(mean[i, phase])
+    steps = [f["fold_steps"] for _, f in pairs]
+    return (f"| {W} | {len(pairs)} | {mean[0, 'bracketing']:.1f} | {mean[0, 'bisection']:.1f} "
+            f"| {mean[0, 'sweep']:.1f} | {mean[1, 'bracketing']:.1f} | {mean[1, 'fold']:.1f} | "
+            f"{mean[1, 'sweep']:.1f} | {np.mean(steps):.0f} ({min(steps)} .. {max(steps)}) |")
+
+
+HEADER = ["# CPU of gamma_c: bisection against the fold search", "",
+          "`python benchmarks/critical_speed.py table` (runs: `critical_speed.py run --method "
+          "bisection|fold`); triangular z = 3.3; CPU = process time of `critical_strain` (one "
+          "direction: gamma = 0, bracketing, gamma_c, the two K_c sweep points) on a shared "
+          "2-core machine (load averages in the JSON files); per sample = both directions, "
+          "over the seeds where both methods ran both directions.", "",
+          "| W | N | seeds | bisection CPU/sample (s) | fold CPU/sample (s) | ratio | "
+          "max abs(gamma_thr - gamma_c(bis)) | max abs(gamma_fold(lo) - gamma_fold) | "
+          "max rel. K_c diff | stable folds | load (1-min avg, mean) |",
+          "|---|---|---|---|---|---|---|---|---|---|---|"]
+
+
+def _solo_rows(by: dict) -> list[str]:
+    """Fold runs without a bisection run of the same sample."""
+    return [f"| {r['W']} | {r['seed']} | {r['direction']:+d} | {r['cpu']:.1f} | "
+            f"{r['fold_cpu_seconds']:.1f} | {r['fold_steps']} | {r['gamma_c']:.10f} | "
+            f"{r['K_c']:.5f} | {r['fold_K_fold']:.5f} | {r['fold_stable']} | "
+            f"{r['load_start'][0]:.1f} |"
+            for (W, s, d, m), r in sorted(by.items())
+            if m == "fold" and (W, s, d, "bisection") not in by and "fold_error" not in r]
+
+
 def write_table(out: Path, target: Path) -> None:
     runs = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
     by = {(r["W"], r["seed"], r["direction"], r["method"]): r for r in runs}
-    sizes = sorted({r["W"] for r in runs})
+    sizes = [W for W in sorted({r["W"] for r in runs}) if _pairs(by, W)[0]]
     nodes = {W: triangular(W=W, z=3.3, seed=1).n_nodes for W in sizes}
-    lines = ["# CPU of gamma_c: bisection against the fold search", "",
-             "`python benchmarks/critical_speed.py table` (runs: `critical_speed.py run --method "
-             "bisection|fold`); triangular z = 3.3; CPU = process time of `critical_strain` "
-             "(one direction: gamma = 0, bracketing, gamma_c, the two K_c sweep points) on a "
-             "shared 2-core machine (load averages in the JSON files); per sample = both "
-             "directions, over the seeds where both methods ran both directions.", "",
-             "| W | N | seeds | bisection CPU/sample (s) | fold CPU/sample (s) | ratio | "
-             "max abs(gamma_thr - gamma_c(bis)) | max abs(gamma_fold(lo) - gamma_fold) | "
-             "max rel. K_c diff | stable folds | load (1-min avg, mean) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    exps: dict[str, tuple[list, list]] = {"bisection": ([], []), "fold": ([], [])}
-    for W in sizes:
-        seeds = sorted({s for (w, s, d, m) in by if w == W and all(
-            (W, s, d2, m2) in by for d2 in (1, -1) for m2 in ("bisection", "fold"))})
-        if not seeds:
-            continue
-        pairs = [(by[W, s, d, "bisection"], by[W, s, d, "fold"]) for s in seeds for d in (1, -1)]
-        failed = sum("fold_error" in f for _, f in pairs)
-        pairs = [(b, f) for b, f in pairs if "fold_error" not in f]
-        cpu = {m: 2 * float(np.mean([p[i]["cpu"] for p in pairs]))
-               for i, m in enumerate(("bisection", "fold"))}
-        for m in cpu:
-            exps[m][0].append(nodes[W])
-            exps[m][1].append(cpu[m])
-        dthr = max(abs(f["fold_gamma_threshold"] - b["gamma_c"]) for b, f in pairs)
-        dlo = max(abs(f.get("lo_gamma_fold", np.nan) - f["fold_gamma_fold"]) for b, f in pairs)
-        dk = max(abs(f["K_c"] / b["K_c"] - 1) for b, f in pairs)
-        stable = f"{sum(bool(f['fold_stable']) for _, f in pairs)}" + (
-            f" ({failed} not converged: bisection)" if failed else "")
-        load = np.mean([r["load_start"][0] for p in pairs for r in p])
-        lines.append(f"| {W} | {nodes[W]} | {','.join(map(str, seeds))} | {cpu['bisection']:.1f}"
-                     f" | {cpu['fold']:.1f} | {cpu['bisection'] / cpu['fold']:.1f} | {dthr:.2e} "
-                     f"| {dlo:.2e} | {dk:.2e} | {stable}/{len(pairs) + failed} | {load:.1f} |")
+    exps: dict[str, tuple[list, list]] = {k: ([], []) for k in (
+        "bisection", "fold", "bisection search", "fold search")}
+    lines = HEADER + [_cost_row(W, nodes[W], *_pairs(by, W), exps) for W in sizes]
+    lines += ["", "Per direction, mean CPU (s) of each phase over the same runs (the sweep: the "
+              "two K_c points; the fold phase includes the fold search and the engine's "
+              "relaxation of the fold state) and the fold search's continuation steps:", "",
+              "| W | directions | bisection: bracketing | bisection | sweep | fold: bracketing "
+              "| fold | sweep | continuation steps (min .. max) |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    lines += [_phase_row(W, nodes[W], _pairs(by, W)[1], exps) for W in sizes]
     lines += ["", "Fold runs without a bisection run of the same sample here (CPU of one "
               "direction, its fold search's part, the fold's stability):", "",
               "| W | seed | direction | fold CPU (s) | of it the fold search (s) | continuation "
               "steps | gamma_c | K_c (sweep) | K_fold | stable | load |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
-    lines += [f"| {r['W']} | {r['seed']} | {r['direction']:+d} | {r['cpu']:.1f} | "
-              f"{r['fold_cpu_seconds']:.1f} | {r['fold_steps']} | {r['gamma_c']:.10f} | "
-              f"{r['K_c']:.5f} | {r['fold_K_fold']:.5f} | {r['fold_stable']} | "
-              f"{r['load_start'][0]:.1f} |"
-              for (W, s, d, m), r in sorted(by.items())
-              if m == "fold" and (W, s, d, "bisection") not in by and "fold_error" not in r]
-    lines += ["", "Cost exponents (CPU per sample ~ N^x, least squares over the rows): "
-              + ", ".join(f"{m} x = {_exponent(*exps[m]):.2f}" for m in exps), ""]
+              "|---|---|---|---|---|---|---|---|---|---|---|"] + _solo_rows(by)
+    lines += ["", "Cost exponents (least squares of log CPU on log N over the rows of the "
+              "tables: CPU per sample, and the bisection and fold phases per direction, "
+              "against N): " + ", ".join(f"{m} x = {_exponent(*exps[m]):.2f}"
+                                             for m in exps), ""]
     write_text_atomic(target, "\n".join(lines) + "\n")
     print("\n".join(lines))
