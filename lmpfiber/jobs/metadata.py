@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import inspect
+import os
 import platform
+import socket
 from dataclasses import asdict
 from importlib import metadata
 from typing import Any
@@ -11,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__
+from ..models import lookup
 from ..physics.network import Network
 from ..protocol import PHASES, BendingRun, CriticalStrain, Protocol, SampleRun
 from ..provenance import code_digest
@@ -20,7 +24,15 @@ def _network_entry(network: Network, model: dict[str, Any]) -> dict[str, Any]:
     """Generator arguments (``z``: the target, None if undiluted) and the measured network."""
     return {**model, "n_nodes": network.n_nodes, "n_bonds": network.n_bonds,
             "z_network": network.z, "z_crosslinks": network.z_crosslinks, "dim": network.dim,
-            "box": list(network.box.lengths)}
+            "box": list(network.box.lengths), "length_density": network.length_density}
+
+
+def option_defaults(model: str) -> dict[str, Any]:
+    """The default value of each registered option of ``model`` (its generator's keyword
+    defaults), so that a record names every option, given or not."""
+    signature = inspect.signature(lookup(model).generator).parameters
+    return {o.keyword: signature[o.keyword].default for o in lookup(model).options
+            if o.keyword in signature}
 
 
 def _versions() -> dict[str, str]:
@@ -28,7 +40,8 @@ def _versions() -> dict[str, str]:
             "python": platform.python_version(),
             "numpy": np.__version__, "pandas": pd.__version__,
             # the Newton polish's linear algebra
-            "scipy": metadata.version("scipy"), "qdldl": metadata.version("qdldl")}
+            "scipy": metadata.version("scipy"), "qdldl": metadata.version("qdldl"),
+            "pyarrow": metadata.version("pyarrow")}
 
 
 def _critical_entry(critical: dict[int, CriticalStrain]) -> dict[str, dict[str, Any]]:
@@ -73,3 +86,16 @@ def bending_metadata(run: BendingRun, *, network: Network, model: dict[str, Any]
         "wall_time": run.seconds,
         "cpu_time": run.cpu_seconds,
     }
+
+
+def job_provenance(table: pd.DataFrame, *, cpu_seconds: float, wall_seconds: float,
+                   generate_cpu_seconds: float) -> dict[str, Any]:
+    """Where and at what cost a sample ran: ``host`` (host name), ``platform``, ``pid``;
+    ``cpu_seconds`` and ``wall_seconds`` of this run of the job (s: generation, relaxations,
+    observables; a run resumed from a journal counts from where it resumed),
+    ``generate_cpu_seconds`` (the network's generation) and ``iterations`` (the minimizer
+    iterations of the table's states)."""
+    return {"host": socket.gethostname(), "platform": platform.platform(), "pid": os.getpid(),
+            "cpu_seconds": cpu_seconds, "wall_seconds": wall_seconds,
+            "generate_cpu_seconds": generate_cpu_seconds,
+            "iterations": int(table["iterations"].sum()) if "iterations" in table else 0}

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import os
+import time
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -20,7 +21,7 @@ from ..models import generate, lookup
 from ..physics.network import Network
 from ..protocol import BendingRun, Protocol, SampleRun, preset, run_bending_sample, run_sample
 from ..records import record_exists, write_record
-from .metadata import bending_metadata, sample_metadata
+from .metadata import bending_metadata, job_provenance, option_defaults, sample_metadata
 
 
 @dataclass(frozen=True)
@@ -87,8 +88,11 @@ class SampleJob:
 
     def run(self, *, journal: str | os.PathLike | None = None,
             on_step: Callable[[dict], None] | None = None) -> SampleResult:
-        """Generate the network and run the protocol on it (``journal``: resume file)."""
+        """Generate the network and run the protocol on it (``journal``: resume file); the
+        metadata's ``provenance`` says where and at what cost (:func:`job_provenance`)."""
+        t0, c0 = time.perf_counter(), time.process_time()
         net = self.network()
+        generated = time.process_time() - c0
         engine: dict[str, Any] = {"name": "lammps", "mu": self.mu,
                                   "minimizer": asdict(self.minimizer)}
         with ExitStack() as stack:
@@ -106,8 +110,12 @@ class SampleJob:
             run = (run_bending_sample(sim, bend, self.protocol, **kwargs) if bend is not None
                    else run_sample(sim, self.protocol, **kwargs))
         make = bending_metadata if self.kappa else sample_metadata
-        meta = make(run, network=net, model={"model": self.model, **self.params},
+        model = {"model": self.model, **option_defaults(self.model), **self.params}
+        meta = make(run, network=net, model=model,
                     protocol=self.protocol, engine=engine)
+        meta["provenance"] = job_provenance(run.table, cpu_seconds=time.process_time() - c0,
+                                            wall_seconds=time.perf_counter() - t0,
+                                            generate_cpu_seconds=generated)
         return SampleResult(run.table, meta, run)
 
     def write(self, folder: str | os.PathLike, *, force: bool = False,
