@@ -1,10 +1,11 @@
 """Sample records (Parquet table + JSON metadata), the resume journal of a run, and the tidy
 table of many records (:func:`load_records`)."""
 
-from .catalog import finished_records, load, load_records, record_folders, refresh, tidy_table
+from .catalog import (finished_records, load, load_records, record_folders, refresh, tidy_frame,
+                      tidy_table)
 from .journal import Journal, fingerprint
 from .record import RECORD_FORMAT, Record, read_record, record_exists, write_record
 
 __all__ = ["Journal", "fingerprint", "RECORD_FORMAT", "Record", "read_record", "record_exists",
            "write_record", "load_records", "load", "tidy_table", "finished_records",
-           "record_folders", "refresh"]
+           "record_folders", "refresh", "tidy_frame"]

@@ -34,6 +34,7 @@ import warnings
 from pathlib import Path
 from typing import Any, Iterable
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.dataset as ds
@@ -41,7 +42,6 @@ import pyarrow.parquet as pq
 
 from ..errors import DataFileError, ParameterError
 from ..io.atomic import atomic_path
-from ..physics.conventions import shear_component
 from .record import Record, read_record
 
 #: A folder's catalog of its records' tidy rows.
@@ -100,27 +100,40 @@ def _sample_columns(meta: dict[str, Any], kappa: float, statepoint: str | None) 
             "n_bonds": int(net["n_bonds"])}
 
 
-def tidy_table(record: Record, statepoint: str | None = None) -> pd.DataFrame:
-    """A record's rows in the tidy form of :func:`load_records` (``statepoint``: the id to
-    put in its column)."""
-    table, meta = record.table, record.metadata
-    critical = {int(d): c for d, c in meta["critical"].items()}
-    initial = table[table["direction"] == 0]
-    parts = []
-    for d in sorted(critical, reverse=True):
-        gamma_c = _number(critical[d]["gamma_c"])
-        parts.append(initial.assign(direction=d, gamma_c=gamma_c,
-                                    excess=d * (initial["gamma"] - gamma_c)))
-        parts.append(table[table["direction"] == d])
-    rows = pd.concat(parts, ignore_index=True)
-    sample = _sample_columns(meta, record.kappa, statepoint)
-    front = pd.DataFrame({k: [v] * len(rows) for k, v in sample.items()})
+def tidy_frame(records: list[Record], statepoint: str | None = None) -> pd.DataFrame:
+    """Records' rows in the tidy form of :func:`load_records`, in one table (``statepoint``:
+    the id to put in its column)."""
+    if not records:
+        return pd.DataFrame()
+    rows = pd.concat([r.table for r in records], ignore_index=True)
+    rows["_record"] = np.repeat(np.arange(len(records)), [len(r.table) for r in records])
+    rows["_order"] = np.arange(len(rows))
+    critical = pd.DataFrame(
+        [(i, int(d), _number(c["gamma_c"]), _number(c["K_c"]))
+         for i, r in enumerate(records) for d, c in r.metadata["critical"].items()],
+        columns=["_record", "direction", "gamma_c", "K_c"])
+    initial = rows[rows["direction"] == 0].drop(columns=["direction", "gamma_c"]).merge(
+        critical, on="_record")
+    initial["excess"] = initial["direction"] * (initial["gamma"] - initial["gamma_c"])
+    states = rows[rows["direction"] != 0].merge(critical.drop(columns="gamma_c"),
+                                                on=["_record", "direction"], how="left")
+    rows = pd.concat([initial, states], ignore_index=True)
+    rows["_back"] = -rows["direction"]  # +1 first, each direction from its initial state
+    rows = rows.sort_values(["_record", "_back", "_order"], ignore_index=True)
+    samples = pd.DataFrame([_sample_columns(r.metadata, r.kappa, statepoint) for r in records])
+    front = samples.iloc[rows["_record"].to_numpy()].reset_index(drop=True)
     front["direction"] = rows["direction"].astype("int64")
     front["gamma_c"] = rows["gamma_c"].astype(float)
-    front["K_c"] = rows["direction"].map({d: _number(c["K_c"]) for d, c in critical.items()})
-    rest = rows.drop(columns=["direction", "gamma_c"])
-    rest["sigma"] = rows[f"sigma_{shear_component(sample['dim'])}"]
+    front["K_c"] = rows["K_c"].astype(float)
+    rest = rows.drop(columns=["direction", "gamma_c", "K_c", "_record", "_order", "_back"])
+    three = front["dim"].to_numpy() == 3
+    rest["sigma"] = np.where(three, rest.get("sigma_xz", np.nan), rest.get("sigma_xy", np.nan))
     return pd.concat([front, rest], axis=1)
+
+
+def tidy_table(record: Record, statepoint: str | None = None) -> pd.DataFrame:
+    """A record's rows in the tidy form of :func:`load_records`."""
+    return tidy_frame([record], statepoint)
 
 
 def _statepoint(folder: Path) -> str | None:
@@ -128,17 +141,18 @@ def _statepoint(folder: Path) -> str | None:
 
 
 def _tidy_arrow(folder: Path, stems: Iterable[str]) -> list[pa.Table]:
-    """The tidy rows of the records ``stems`` of ``folder``, one Arrow table each; a damaged
-    record is left out with a warning naming it."""
-    statepoint, out = _statepoint(folder), []
+    """The tidy rows of the records ``stems`` of ``folder`` as one Arrow table (none if no
+    record is readable); a damaged record is left out with a warning naming it."""
+    records = []
     for stem in stems:
         try:
-            record = read_record(folder / f"{stem}.json")
+            records.append(read_record(folder / f"{stem}.json"))
         except DataFileError as exc:
             warnings.warn(f"left out of the table: {exc}", stacklevel=3)
-            continue
-        out.append(pa.Table.from_pandas(tidy_table(record, statepoint), preserve_index=False))
-    return out
+    if not records:
+        return []
+    frame = tidy_frame(records, _statepoint(folder))
+    return [pa.Table.from_pandas(frame, preserve_index=False)]
 
 
 def _manifest(catalog: Path) -> set[str] | None:
