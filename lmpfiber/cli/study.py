@@ -126,8 +126,9 @@ def run_plan(args: argparse.Namespace) -> None:
         print(f"cost {_group_name(key)}: {_law_text(costs.law(*key))}")
     known = [c for c in todo if math.isfinite(c)]
     unknown = f" ({len(todo) - len(known)} of unknown cost)" if len(known) < len(todo) else ""
-    print(f"to run: {len(todo)} samples{unknown}, {_duration(sum(known))} CPU; wall on "
-          f"{args.workers} workers, longest first: {_duration(makespan(known, args.workers))}")
+    cost = (f"{_duration(sum(known))} CPU; wall on {args.workers} workers, longest first: "
+            f"{_duration(makespan(known, args.workers))}" if known else "cost not measured")
+    print(f"to run: {len(todo)} samples{unknown}, {cost}")
 
 
 def run_run(args: argparse.Namespace) -> None:

@@ -90,12 +90,14 @@ def bending_metadata(run: BendingRun, *, network: Network, model: dict[str, Any]
 
 def job_provenance(table: pd.DataFrame, *, cpu_seconds: float, wall_seconds: float,
                    generate_cpu_seconds: float) -> dict[str, Any]:
-    """Where and at what cost a sample ran: ``host`` (host name), ``platform``, ``pid``;
-    ``cpu_seconds`` and ``wall_seconds`` of this run of the job (s: generation, relaxations,
-    observables; a run resumed from a journal counts from where it resumed),
-    ``generate_cpu_seconds`` (the network's generation) and ``iterations`` (the minimizer
-    iterations of the table's states)."""
+    """Where and at what cost a sample ran: ``host`` (host name), ``platform``, ``pid``,
+    ``load_average`` (the host's 1-minute load average at the end: CPU times measured on a
+    crowded machine run long); ``cpu_seconds`` and ``wall_seconds`` of this run of the job
+    (s: generation, relaxations, observables; a run resumed from a journal counts from where
+    it resumed), ``generate_cpu_seconds`` (the network's generation) and ``iterations`` (the
+    minimizer iterations of the table's states)."""
     return {"host": socket.gethostname(), "platform": platform.platform(), "pid": os.getpid(),
+            "load_average": os.getloadavg()[0],
             "cpu_seconds": cpu_seconds, "wall_seconds": wall_seconds,
             "generate_cpu_seconds": generate_cpu_seconds,
             "iterations": int(table["iterations"].sum()) if "iterations" in table else 0}

@@ -36,7 +36,7 @@ from .store import Store
 CALIBRATION = Path(__file__).with_name("calibration.csv")
 #: Columns of a calibration table, one row per measured sample.
 COLUMNS = ("model", "preset", "bending", "W", "seed", "dim", "n_nodes", "cpu_seconds", "host",
-           "code")
+           "load", "code")
 
 
 def sample_cost(meta: dict) -> float:
@@ -48,17 +48,20 @@ def sample_cost(meta: dict) -> float:
 
 
 def measured_samples(store: Store) -> pd.DataFrame:
-    """One row (:data:`COLUMNS`) per finished record of ``store``."""
+    """One row (:data:`COLUMNS`) per finished record of ``store`` (``load``: the host's load
+    average when the sample ended, NaN for records without it)."""
     rows = []
     for sp_id in store.statepoint_ids():
         sp, folder = store.statepoint(sp_id), store.folder(sp_id)
         for stem in finished_records(folder):
             meta = json.loads((folder / f"{stem}.json").read_text())
             net = meta["network"]
+            where = meta.get("provenance", {})
             rows.append({"model": sp.model, "preset": sp.preset, "bending": sp.kappa > 0,
                          "W": sp.W, "seed": net["seed"], "dim": net["dim"],
                          "n_nodes": net["n_nodes"], "cpu_seconds": sample_cost(meta),
-                         "host": meta.get("provenance", {}).get("host", ""),
+                         "host": where.get("host", ""),
+                         "load": where.get("load_average", math.nan),
                          "code": meta["versions"]["lmpfiber_code"]})
     return pd.DataFrame(rows, columns=list(COLUMNS))
 

@@ -17,6 +17,7 @@ end. A task lost with its worker is rescheduled by Dask; one that Dask gives up 
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import os
 import time
@@ -61,7 +62,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None,
         raise ParameterError("workers", f"needs >= 1 worker of >= 1 thread, got {n} x "
                                         f"{threads_per_worker}")
     with LocalCluster(n_workers=n, threads_per_worker=threads_per_worker, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as client:
         yield client
 
 

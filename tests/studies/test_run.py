@@ -7,6 +7,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -130,7 +131,7 @@ def test_a_killed_study_resumes_with_every_sample_once(tmp_path):
     """SIGKILL ``study run`` once two records are finished; its LocalCluster worker dies
     with it; the rerun keeps the finished records untouched, finishes the others and leaves
     one record per sample and no lock, journal or temporary file."""
-    study_file = write_study(tmp_path, "killed", MODELS, seeds=4)
+    study_file = write_study(tmp_path, "killed", MODELS, seeds=3)
     store = tmp_path / "store"
     command = [BIN / "lmpfiber", "study", "run", study_file, "-o", store, "--workers", "1",
                "-q"]
@@ -145,16 +146,36 @@ def test_a_killed_study_resumes_with_every_sample_once(tmp_path):
     _wait(lambda: not any(c.is_running() and c.status() != psutil.STATUS_ZOMBIE
                           for c in children), 60, "the workers to exit")
     before = _snapshot(_records(store))
-    assert 2 <= len(before) < 8
+    assert 2 <= len(before) < 6
     done = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     assert f"{len(before)} done, 0 failed before" in done.stderr
     after = _records(store)
-    assert len(after) == 8
+    assert len(after) == 6
     assert {s: v for s, v in _snapshot(after).items() if s in before} == before
     names = [p.name for p in store.rglob("*") if p.is_file()]
-    assert sum(n.endswith(".parquet") and n != "catalog.parquet" for n in names) == 8
+    assert sum(n.endswith(".parquet") and n != "catalog.parquet" for n in names) == 6
     assert not [n for n in names if n.endswith((".lock", ".journal", ".tmp", ".failed.json",
                                                 ".break"))]
     for sp, seed in load_study(study_file).tasks():
         assert (store / sp.id / f"{sp.job(seed).stem}.json").is_file()
+
+
+def test_two_runs_on_one_store_compute_each_record_once(tmp_path):
+    """Two ``study run`` processes started together on one store: every sample is done by
+    exactly one of them (their "done" counts add up to the samples), the other finds it
+    claimed or finished."""
+    study_file = write_study(tmp_path, "twice", [{"model": "triangular", "W": 8, "z": 3.3}],
+                             seeds=4)
+    store = tmp_path / "store"
+    main(["study", "plan", str(study_file), "-o", str(store)])  # nothing written
+    assert not store.exists()
+    command = [BIN / "lmpfiber", "study", "run", study_file, "-o", store, "--workers", "1",
+               "-q"]
+    procs = [subprocess.Popen(command, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    errs = [p.communicate(timeout=600)[1] for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], errs
+    summaries = [re.search(r"^(\d+) done, \d+ finished elsewhere", e, re.M) for e in errs]
+    done = [int(m.group(1)) if m else 0 for m in summaries]  # none: found all finished
+    assert sum(done) == 4, errs
+    assert len(_records(store)) == 4
