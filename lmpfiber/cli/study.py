@@ -127,7 +127,8 @@ def run_plan(args: argparse.Namespace) -> None:
     known = [c for c in todo if math.isfinite(c)]
     unknown = f" ({len(todo) - len(known)} of unknown cost)" if len(known) < len(todo) else ""
     cost = (f"{_duration(sum(known))} CPU; wall on {args.workers} workers, longest first: "
-            f"{_duration(makespan(known, args.workers))}" if known else "cost not measured")
+            f"{_duration(makespan(known, args.workers))}" if known or not todo
+            else "cost not measured")
     print(f"to run: {len(todo)} samples{unknown}, {cost}")
 
 
@@ -181,7 +182,10 @@ def run_status(args: argparse.Namespace) -> None:
     store = (Store(Path("runs") / load_study(path).name) if path.is_file() else Store(path))
     store.check()
     rows, failures, totals = [], [], [0, 0, 0, 0]
-    for sp_id, (sp, seeds) in store.expected().items():
+    ordered = sorted(store.expected().items(), key=lambda item: (
+        item[1][0].model, sorted(item[1][0].options.items()), item[1][0].z or 0.0,
+        item[1][0].kappa, item[1][0].W))
+    for sp_id, (sp, seeds) in ordered:
         states = store.samples(sp, seeds)
         done = sum(s.done for s in states)
         failed = [s for s in states if not s.done and s.failure is not None]

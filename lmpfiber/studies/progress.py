@@ -25,6 +25,7 @@ class StudyProgress:
         known = [c for c in costs if math.isfinite(c)]
         self.fill = sum(known) / len(known) if known else 1.0  # an unknown cost: the mean
         self.left = len(costs)
+        self.spent = 0.0  # predicted CPU seconds of the samples finished
         self.counts: Counter[str] = Counter()
         self.bar = tqdm(total=sum(self._cost(c) for c in costs), desc=name, unit="cpu-s",
                         disable=quiet or None, file=sys.stderr, leave=False,
@@ -44,6 +45,7 @@ class StudyProgress:
         self.counts[outcome.status] += 1
         self.left -= 1
         self._show()
+        self.spent += self._cost(cost)
         self.bar.update(self._cost(cost))
 
     def close(self) -> None:

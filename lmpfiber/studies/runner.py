@@ -62,7 +62,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None,
         raise ParameterError("workers", f"needs >= 1 worker of >= 1 thread, got {n} x "
                                         f"{threads_per_worker}")
     with LocalCluster(n_workers=n, threads_per_worker=threads_per_worker, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         yield client
 

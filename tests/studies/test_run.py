@@ -117,6 +117,33 @@ def test_a_failing_sample_is_recorded_and_the_others_finish(tmp_path, scheduler,
     assert "(attempt 2)" in capsys.readouterr().err
 
 
+def test_a_killed_worker_s_sample_is_rescheduled_and_resumed(tmp_path, scheduler):
+    """SIGKILL the worker process running a sample (the pid in its claim) once its journal
+    holds states: Dask reschedules the task, the next worker takes the stale claim over and
+    resumes the journal; the record is written by another process and equals the sample run
+    serially."""
+    study_file = write_study(tmp_path, "worker", [{"model": "triangular", "W": 12, "z": 3.3}],
+                             seeds=[1, 2], protocol={})
+    store = tmp_path / "store"
+    command = [BIN / "lmpfiber", "study", "run", study_file, "-o", store, "--scheduler",
+               scheduler, "-q"]
+    proc = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    journals = lambda: [j for j in store.rglob("*.journal") if j.stat().st_size > 4096]
+    _wait(lambda: store.is_dir() and bool(journals()), 300, "a journal with states")
+    journal = journals()[0]
+    lock = journal.with_suffix(".lock")
+    killed = json.loads(lock.read_text())["pid"]
+    os.kill(killed, signal.SIGKILL)
+    err = proc.communicate(timeout=600)[1]
+    assert proc.returncode == 0, err
+    assert "2 done, 0 finished elsewhere, 0 failed" in err
+    record = read_record(journal.with_suffix(".json"))
+    assert record.metadata["provenance"]["pid"] != killed
+    sp, seed = next((sp, seed) for sp, seed in load_study(study_file).tasks()
+                    if sp.job(seed).stem == journal.stem)
+    same_table(record.table, sp.job(seed).run().table)
+
+
 def _snapshot(records: dict[str, Path]) -> dict[str, tuple]:
     """mtime and SHA-256 of each record's JSON and table."""
     out = {}
