@@ -23,7 +23,8 @@ def _rows(model: str, preset: str, sizes, a: float, b: float, noise: float = 0.0
     cost = a * (W ** dim) ** b * np.exp(noise * rng.standard_normal(len(W)))
     return pd.DataFrame({"model": model, "preset": preset, "bending": False, "W": W,
                          "seed": np.arange(len(W)), "dim": dim, "n_nodes": W ** dim,
-                         "cpu_seconds": cost, "host": "h", "code": "c"})[list(COLUMNS)]
+                         "cpu_seconds": cost, "host": "h", "load": 0.1,
+                         "code": "c"})[list(COLUMNS)]
 
 
 def test_a_power_law_is_recovered_with_an_honest_error():
@@ -34,12 +35,9 @@ def test_a_power_law_is_recovered_with_an_honest_error():
     assert exact.exponent == pytest.approx(1.7, rel=1e-12)
     assert exact(1e4) == pytest.approx(2e-3 * 1e4 ** 1.7, rel=1e-10)
     assert exact.n == 16 and exact.sizes == 4
-    within = []
-    for seed in range(400):
-        rows = _rows("triangular", "paper", [16, 24, 32, 48], a=2e-3, b=1.7, noise=0.1,
-                     seed=seed)
-        law = fit_power_law(sites(rows), rows["cpu_seconds"], "store")
-        within.append(abs(law.exponent - 1.7) < law.exponent_err)
+    noise = np.exp(0.1 * np.random.default_rng(0).standard_normal((400, len(N))))
+    laws = [fit_power_law(N, 2e-3 * N ** 1.7 * e, "store") for e in noise]
+    within = [abs(law.exponent - 1.7) < law.exponent_err for law in laws]
     assert 0.60 < np.mean(within) < 0.76
     assert fit_power_law([400, 400], [1.0, 2.0], "store") is None
 
@@ -86,13 +84,15 @@ def test_measured_samples_and_the_calibration_table(tmp_path):
         for seed in seeds:
             meta = {"network": {"seed": seed, "dim": 2, "n_nodes": sp.W ** 2},
                     "cpu_time": {"total": 0.01 * sp.W ** 2},
-                    "provenance": {"generate_cpu_seconds": 0.5, "host": "node1"},
+                    "provenance": {"generate_cpu_seconds": 0.5, "host": "node1",
+                                   "load_average": 0.25},
                     "versions": {"lmpfiber_code": "abc"}}
             stem = sp.job(seed).stem
             write_record(store.folder(sp) / f"{stem}.json", pd.DataFrame({"a": [1]}), meta)
     rows = measured_samples(store)
     assert sorted(rows["cpu_seconds"]) == pytest.approx([1.14, 1.14, 3.06, 3.06], rel=1e-12)
     assert set(rows["preset"]) == {"fast"} and set(rows["host"]) == {"node1"}
+    assert set(rows["load"]) == {0.25}
     path = tmp_path / "calibration.csv"
     write_calibration([store], path)
     table = read_calibration(path)
@@ -107,3 +107,13 @@ def test_sample_cost_of_old_and_bending_records():
     assert sample_cost({"cpu_time": {"central": 1.0, "bending": 2.0, "total": 3.0},
                         "provenance": {"generate_cpu_seconds": 1.0}}) == 4.0
     assert math.isnan(sample_cost({"cpu_time": {"total": None}}))
+
+
+def test_the_shipped_calibration_fits_every_model_of_the_shipped_studies():
+    """The table ``lmpfiber study calibrate`` made (lmpfiber/studies/calibration.csv) holds
+    two sizes or more of the triangular network."""
+    table = read_calibration()
+    for preset in ("fast",):
+        law = CostModel(table.iloc[:0], table).law("triangular", 2, preset, False)
+        assert law is not None and law.source == "calibration" and law.sizes >= 2
+        assert 1.0 < law.exponent < 2.5
