@@ -124,11 +124,22 @@ def write_data(network: Network, path: str | os.PathLike, *, mu: float = 1.0,
                kappa: float = 0.0, title: str = DEFAULT_TITLE) -> None:
     """Write ``network`` as a LAMMPS data file for ``atom_style bond`` / ``bond_style harmonic``.
 
-    ``mu`` is the bond stretching modulus (K = mu / (2 l0)); ``title`` is the first line.
-    With ``kappa`` > 0 (bending rigidity, energy x length) the file is for ``atom_style angle``
-    and carries the bending series of :mod:`lmpfiber.physics.bending` (``angle_style hybrid fourier
-    cosine/periodic``) on every pair of consecutive fiber bonds. The file is written to a temporary file in the same directory and renamed over ``path``,
-    so readers never see a partial file.
+    Parameters
+    ----------
+    network : Network
+        The network; one bond type per bond, K = mu / (2 l0) and r0 = l0 (paper Eq. 1).
+    path : path-like
+        The file; written to a temporary file beside it and renamed over it, so readers never
+        see a partial file.
+    mu : float
+        Bond stretching modulus (energy / length), > 0.
+    kappa : float
+        Bending rigidity (energy x length), >= 0. With kappa > 0 the file is for
+        ``atom_style angle`` and carries the bending series of :mod:`lmpfiber.physics.bending`
+        (``angle_style hybrid fourier cosine/periodic``) on every pair of consecutive fiber
+        bonds; with 0 it has no angle terms.
+    title : str
+        The first line (one line).
     """
     check_range("mu", float(mu), 0.0, lo_open=True)
     check_range("kappa", float(kappa), 0.0)
@@ -338,12 +349,24 @@ def read_data(path: str | os.PathLike, *, dim: int | None = None) -> Network:
     skipped; image flags are ignored (positions are kept as written, box origin = lower corner).
     Fiber ids are taken from ``# fiber N`` comments on Bonds lines, else -1.
 
-    The dimension is ``dim`` if given, else the one recorded by :func:`write_data`, else 2 when
-    all atoms share one z (the Network then keeps x, y only) and 3 otherwise.
+    Parameters
+    ----------
+    path : path-like
+        The data file.
+    dim : {2, 3}, optional
+        The dimension; default the one recorded by :func:`write_data`, else 2 when all atoms
+        share one z (the Network then keeps x, y only) and 3 otherwise.
 
-    Raises :class:`DataFileError` (naming the file and line) for a missing or unreadable file,
-    unknown sections, malformed lines, counts that disagree with the header, bonds to missing
-    atoms and bond types without coefficients.
+    Returns
+    -------
+    Network
+
+    Raises
+    ------
+    DataFileError
+        Naming the file and line: a missing or unreadable file, unknown sections, malformed
+        lines, counts that disagree with the header, bonds to missing atoms, bond types
+        without coefficients.
     """
     if dim is not None and dim not in (2, 3):
         raise ParameterError("dim", f"must be 2, 3 or None, got {dim!r}")

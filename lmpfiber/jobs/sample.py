@@ -34,17 +34,26 @@ class SampleResult:
 
 @dataclass(frozen=True)
 class SampleJob:
-    """One sample of a registered network model.
+    """One sample of a registered network model: generate, gamma_c both ways, sweep, record.
 
-    model       model name (:data:`lmpfiber.models.MODELS`)
-    params      generator keywords: W, seed, z and the model's options (e.g. ``phantom``)
-    kappa       bending rigidity along fibers (energy x length); > 0: gamma_c from central
-                forces, then sweeps below and above it with bending (FIRE polish: the Newton
-                ladder is central-force only)
-    mu          bond stretching modulus (energy / length)
-    protocol    the protocol (default: the ``paper`` preset's)
-    minimizer   the central-force relaxation (default: the ``paper`` preset's)
-    directions  shear directions, +1 and/or -1
+    Parameters
+    ----------
+    model : str
+        Model name (:data:`lmpfiber.models.MODELS`).
+    params : mapping
+        Generator keywords: W, seed, z and the model's options (e.g. ``phantom``).
+    kappa : float
+        Bending rigidity along fibers (energy x length), >= 0; > 0: gamma_c from central
+        forces, then sweeps below and above it with bending (FIRE polish: the Newton ladder
+        is central-force only).
+    mu : float
+        Bond stretching modulus (energy / length), > 0.
+    protocol : Protocol
+        The protocol (default: the ``paper`` preset's).
+    minimizer : Minimizer
+        The central-force relaxation (default: the ``paper`` preset's).
+    directions : tuple of int
+        Shear directions, +1 and/or -1.
     """
 
     model: str

@@ -22,6 +22,15 @@ At rho = 7 the crosslink connectivity is 3.46-3.47 (W = 20-100), while 2 Nb / N 
 nodes (:attr:`Network.z`) is 3.11-3.15. The ``z`` of :func:`mikado` is the crosslink one.
 Rest lengths are exponentially distributed down to ~0:
 the smallest l0 of a network is ~ <l0> / Nb (1e-4 to 1e-6 at W = 100), see ``min_segment``.
+
+``min_segment``: crosslinks closer than min_segment along a fiber are merged into one node at
+their centroid, repeatedly, until every rest length is >= min_segment; applied after the nodes
+inside fibers are merged, so it only joins true crosslinks, and before dilution (which keeps
+l0 >= min_segment). It removes the stiffest springs (K = mu / (2 l0)) at the price of the
+geometry: merged crosslinks join three or more fibers (degree up to 6, z rises slightly) and
+the fibers through them get a small kink (angle ~ min_segment / l0 of the neighbouring bonds),
+so bending (straight fibers) is refused and a kinked degree-2 node left by dilution is kept,
+not merged.
 """
 
 from __future__ import annotations
@@ -114,48 +123,39 @@ def _merge_short(network: Network, min_segment: float) -> Network:
           summary="random straight fibers of length L crosslinked where they cross")
 def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = None,
            z: float | None = None, min_segment: float | None = None) -> Network:
-    """Mikado network in a periodic W x W box, dangling ends removed, optionally diluted.
+    """Mikado network in a periodic W x W box, dangling ends removed, optionally diluted
+    (paper, Models).
 
-    W            box side (length units), > 2 L
-    seed         seed of ``np.random.default_rng``; the same arguments give an identical network
-    density      line density rho = N L^2 / W^2, > 0 (default 7, as in the paper)
-    length       fiber length L in (0, W/2); default rho / sqrt(pi) (one crosslink per unit
-                 area on average, see the module docstring)
-    z            target crosslink connectivity (:attr:`Network.z_crosslinks`) in (0, z_max]
-                 (z_max: that of the pruned network, ~3.46 at rho = 7); None keeps the
-                 undiluted network
-    min_segment  if given (> 0), crosslinks closer than this along a fiber are merged into one
-                 node at their centroid, repeatedly, until every rest length is >= min_segment.
-                 Applied after the nodes inside fibers are merged, so it only joins true
-                 crosslinks, and before dilution (which keeps l0 >= min_segment). This
-                 removes the stiffest springs (K = mu / (2 l0)) at the price of changing the
-                 geometry: merged crosslinks join three or more fibers (degree up to 6, z rises
-                 slightly) and the fibers through them get a small kink (angle ~ min_segment /
-                 l0 of the neighbouring bonds), so bending (straight fibers) is refused and a
-                 kinked degree-2 node left by dilution is kept, not merged. None (default)
-                 keeps every crossing as it is.
+    Parameters
+    ----------
+    W : float
+        Box side (length units), > 2 L.
+    seed : int
+        Seed of ``np.random.default_rng``; the same arguments give an identical network.
+    density : float
+        Line density rho = N L^2 / W^2, > 0 (default 7, as in the paper).
+    length : float, optional
+        Fiber length L in (0, W/2); default rho / sqrt(pi) (one crosslink per unit area on
+        average, see the module docstring).
+    z : float, optional
+        Target crosslink connectivity (:attr:`Network.z_crosslinks`) in (0, z_max] (z_max:
+        that of the pruned network, ~3.46 at rho = 7); None keeps the undiluted network.
+    min_segment : float, optional
+        If given (> 0), crosslinks closer than this along a fiber are merged, repeatedly,
+        until every rest length is >= min_segment (module docstring: this removes the
+        stiffest springs and kinks the fibers slightly). None (default) keeps every crossing.
+
+    Returns
+    -------
+    Network
 
     Every crossing of two fibers is a freely hinged crosslink of degree <= 4; the bonds are the
-    straight fiber segments between consecutive crosslinks (fiber id = fiber index), with rest
-    length = the segment length as built (stress free). The fiber ends beyond the first and last
-    crosslinks carry no load and are not bonds; dangling bonds are pruned (full cascade) and
-    nodes left inside a single fiber merged (module docstring), then the network is diluted to
-    ``z`` with :func:`dilute` (over crosslinks, within one bond) and merged again.
+    straight fiber segments between consecutive crosslinks (fiber id = fiber index, rest
+    length as built). Fiber ends beyond the last crosslinks are no bonds; dangling bonds are
+    pruned and nodes inside a single fiber merged, then the network is diluted to ``z`` over
+    crosslinks (:func:`dilute`) and merged again.
     """
-    W = check_range("W", float(W), 0.0, None, lo_open=True)
-    density = check_range("density", float(density), 0.0, None, lo_open=True)
-    L = density / np.sqrt(np.pi) if length is None else float(length)
-    if not 0.0 < L < W / 2:
-        what = f"default length rho/sqrt(pi) = {L:.6g}" if length is None else f"length {L!r}"
-        raise ParameterError("W" if length is None else "length",
-                             f"fibers must be shorter than half the box (0 < L < W/2 = {W / 2:g}),"
-                             f" got {what}")
-    if min_segment is not None:
-        check_range("min_segment", float(min_segment), 0.0, L, lo_open=True, hi_open=True)
-    n_fibers = int(round(density * W * W / (L * L)))
-    if n_fibers < 2:
-        raise ParameterError("density", f"rho W^2 / L^2 must give >= 2 fibers, got {n_fibers}")
-
+    W, L, n_fibers = _checked(W, density, length, min_segment)
     rng = np.random.default_rng(seed)
     centers = rng.random((n_fibers, 2)) * W
     centers[centers >= W] = 0.0
@@ -172,3 +172,22 @@ def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = 
     if z is not None:
         network = merge_collinear(dilute(network, z=z, rng=rng, crosslinks=True))
     return network
+
+
+def _checked(W: float, density: float, length: float | None, min_segment: float | None
+             ) -> tuple[float, float, int]:
+    """(W, L, number of fibers) of :func:`mikado`'s arguments, each checked."""
+    W = check_range("W", float(W), 0.0, None, lo_open=True)
+    density = check_range("density", float(density), 0.0, None, lo_open=True)
+    L = density / np.sqrt(np.pi) if length is None else float(length)
+    if not 0.0 < L < W / 2:
+        what = f"default length rho/sqrt(pi) = {L:.6g}" if length is None else f"length {L!r}"
+        raise ParameterError("W" if length is None else "length",
+                             f"fibers must be shorter than half the box (0 < L < W/2 = {W / 2:g}),"
+                             f" got {what}")
+    if min_segment is not None:
+        check_range("min_segment", float(min_segment), 0.0, L, lo_open=True, hi_open=True)
+    n_fibers = int(round(density * W * W / (L * L)))
+    if n_fibers < 2:
+        raise ParameterError("density", f"rho W^2 / L^2 must give >= 2 fibers, got {n_fibers}")
+    return W, L, n_fibers

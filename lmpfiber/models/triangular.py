@@ -5,6 +5,13 @@ periodic box Lx = W, Ly = W sqrt(3)/2; node (i, j), index j W + i, is at
 x = i + (j mod 2)/2, y = j sqrt(3)/2. Fibers are the straight lattice lines along 0, 60 and 120
 degrees, deposited as fibers of W bonds: a horizontal line closes after W bonds (one fiber, a
 ring), an inclined line only after 2W bonds and holds two fibers of W consecutive bonds.
+
+The full lattice has 3W fibers, 3W^2 bonds and z = 6; every bond carries a fiber id. Each
+inclined line is split into its two fibers at a random offset; phantomization never detaches
+a line at one of its fiber ends. After the cut, :func:`dilute` brings the network to ``z``
+and :func:`prune_dangling` removes dangling bonds, so the target z is reached within one
+bond after pruning (|z_final - z| <= 2 / N_final). Rest lengths are the built bond lengths
+(stress free).
 """
 
 from __future__ import annotations
@@ -57,25 +64,31 @@ def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
                phantom: bool = False) -> Network:
     """Triangular fiber network of W x W nodes, optionally phantomized, cut and diluted.
 
-    W        even integer >= 4: lattice size (box Lx = W, Ly = W sqrt(3)/2, spacing 1)
-    z        target connectivity, in (0, z_max] with z_max the connectivity after
-             phantomization and cutting; None keeps the undiluted network
-    seed     seed of ``np.random.default_rng``; the same arguments give an identical network
-    cut      remove one random bond from every fiber (avoids system-spanning fibers)
-    phantom  at every node detach one of the three crossing lattice lines at random: its two
-             bonds at the node merge into one straight bond skipping the node (rest length 2,
-             3, ... for chains of detachments), so the full phantomized lattice has z = 4
+    Parameters
+    ----------
+    W : int
+        Lattice size, even, >= 4: box Lx = W, Ly = W sqrt(3)/2, lattice spacing 1.
+    seed : int
+        Seed of ``np.random.default_rng``; the same arguments give an identical network.
+    z : float, optional
+        Target connectivity 2 Nb / N in (0, z_max], z_max the connectivity after
+        phantomization and cutting; None keeps the undiluted network.
+    cut : bool
+        Remove one random bond from every fiber (no system-spanning fibers; default True).
+    phantom : bool
+        At every node detach one of the three crossing lattice lines at random: its two bonds
+        at the node merge into one straight bond skipping the node (rest length 2, 3, ... for
+        chains of detachments), so the full phantomized lattice has z = 4.
 
-    The full lattice has 3W fibers, 3W^2 bonds and z = 6; every bond carries a fiber id. Each
-    inclined line is split into its two fibers at a random offset; phantomization never detaches
-    a line at one of its fiber ends. After the cut, :func:`dilute` brings the network to ``z``
-    and :func:`prune_dangling` removes dangling bonds, so the target z is reached within one
-    bond after pruning (|z_final - z| <= 2 / N_final). Rest lengths are the built bond lengths
-    (stress free).
+    Returns
+    -------
+    Network
 
-    Raises :class:`ParameterError` for a bad W or z, or (name ``"W"``) if phantomization
-    chains a bond spanning half a box period (minimum-image limit, about W/2 lattice
-    spacings): this is common at W <= 12 and rare from W = 20 on.
+    Raises
+    ------
+    ParameterError
+        A bad W or z, or (name ``"W"``) phantomization chaining a bond over half a box period
+        (about W/2 lattice spacings): common at W <= 12, rare from W = 20 on.
     """
     W = _check_w(W)
     rng = np.random.default_rng(seed)

@@ -39,15 +39,23 @@ def _vertex_keys(seeds: np.ndarray, n: int) -> np.ndarray:
 
 @register("voronoi", summary="edges of the Voronoi tessellation of random seeds")
 def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
-    """Periodic 2D Voronoi network of round(W^2/2) random seeds in a W x W box.
+    """Periodic 2D Voronoi network of round(W^2/2) random seeds in a W x W box (paper, Models).
 
-    W     box side (length units), >= 4
-    seed  seed of ``np.random.default_rng``; the same arguments give an identical network
-    z     target connectivity in (0, 3]; None keeps the full tessellation (every node degree 3)
+    Parameters
+    ----------
+    W : float
+        Box side (length units), >= 4.
+    seed : int
+        Seed of ``np.random.default_rng``; the same arguments give an identical network.
+    z : float, optional
+        Target connectivity in (0, 3]; None keeps the full tessellation (every node degree 3).
+
+    Returns
+    -------
+    Network
 
     Nodes are the Voronoi vertices, bonds the Voronoi edges with rest length = edge length
-    (stress free); bonds belong to no fiber (fiber id -1). Dilution to ``z`` uses
-    :func:`dilute` (random bond removal with dangling-bond pruning).
+    (stress free) and no fiber; dilution to ``z`` by :func:`dilute`, then pruning.
     """
     W = check_range("W", float(W), 4.0, None)
     n = int(round(W * W / 2))
@@ -55,6 +63,19 @@ def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
     points = rng.random((n, 2)) * W
     vor = Voronoi((points[None] + W * _SHIFTS[:, None]).reshape(-1, 2))
 
+    node, positions = _periodic_graph(vor, n)
+    box = Box((W, W))
+    positions = box.wrap(positions)
+    rest = np.linalg.norm(box.minimum_image(positions[node[:, 1]] - positions[node[:, 0]]), axis=1)
+    network = Network(positions, box, node, rest)
+    if z is not None:
+        network = dilute(network, z=z, rng=rng)
+    return prune_dangling(network)
+
+
+def _periodic_graph(vor: Voronoi, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(edges as node pairs (3n, 2), node positions (2n, 2), unwrapped) of the periodic
+    tessellation ``vor`` of n central seeds and their 8 images (module docstring)."""
     # generating points of every vertex, from the regions of the patch points
     regions = [vor.regions[r] for r in vor.point_region]
     owner = np.repeat(np.arange(len(regions)), [len(r) for r in regions])
@@ -91,10 +112,4 @@ def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
         raise ParameterError("seed", f"periodic tessellation has {len(unique_keys)} vertices and "
                                      f"{len(edges)} edges instead of {2 * n} and {3 * n}; use "
                                      "another seed")
-    box = Box((W, W))
-    positions = box.wrap(positions)
-    rest = np.linalg.norm(box.minimum_image(positions[node[:, 1]] - positions[node[:, 0]]), axis=1)
-    network = Network(positions, box, node, rest)
-    if z is not None:
-        network = dilute(network, z=z, rng=rng)
-    return prune_dangling(network)
+    return node, positions

@@ -19,9 +19,27 @@ NO_FIBER = -1
 
 @dataclass(frozen=True)
 class Box:
-    """Periodic box: edge lengths ``(Lx, Ly[, Lz])``, tilts ``(xy, xz, yz)`` and lower corner.
+    """A periodic, possibly tilted box (a LAMMPS triclinic cell).
 
-    The cell matrix has columns a = (Lx, 0, 0), b = (xy, Ly, 0), c = (xz, yz, Lz), as in LAMMPS.
+    Parameters
+    ----------
+    lengths : tuple of 2 or 3 floats
+        Edge lengths ``(Lx, Ly[, Lz])`` (length units), > 0.
+    tilts : tuple of 3 floats
+        Tilt factors ``(xy, xz, yz)`` (length units); xz and yz are 0 in 2D.
+    origin : tuple of floats, optional
+        Lower corner of the cell (default 0).
+
+    Notes
+    -----
+    The cell matrix H has columns a = (Lx, 0, 0), b = (xy, Ly, 0), c = (xz, yz, Lz), as in
+    LAMMPS; simple shear changes the tilt xy (2D) or xz (3D).
+
+    Raises
+    ------
+    ParameterError
+        A wrong number of entries, a length that is not finite and > 0, a non-zero 3D tilt in
+        2D.
     """
 
     lengths: tuple[float, ...]
@@ -106,13 +124,28 @@ class Box:
 
 @dataclass(frozen=True, eq=False)
 class Network:
-    """A periodic network of harmonic bonds.
+    """A periodic network of harmonic bonds: the one system object that generators return
+    and the data-file writer, the engines and the reference consume. Immutable.
 
-    positions    (N, dim) node coordinates, length units
-    box          periodic :class:`Box`
-    bonds        (Nb, 2) node indices of each bond
-    rest_lengths (Nb,) rest length l0 of each bond (stress-free length as built)
-    fibers       (Nb,) fiber id of each bond, ``-1`` for bonds that belong to no fiber
+    Parameters
+    ----------
+    positions : (N, dim) array
+        Node coordinates (length units).
+    box : Box
+        The periodic box; bond vectors are its minimum images.
+    bonds : (Nb, 2) int array
+        Node indices (0-based) of each bond.
+    rest_lengths : (Nb,) array
+        Rest length l0 of each bond, its stress-free length as built (length units).
+    fibers : (Nb,) int array, optional
+        Fiber id of each bond, ``NO_FIBER`` (-1) for a bond of no fiber (default: none).
+
+    Raises
+    ------
+    ParameterError
+        A wrong shape, non-finite positions, a node index out of range, a bond joining a node
+        to itself, a rest length not finite and > 0, or a bond spanning half a box period or
+        more (the minimum-image convention).
     """
 
     positions: np.ndarray
