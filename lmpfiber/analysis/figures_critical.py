@@ -15,6 +15,7 @@ from matplotlib.ticker import NullFormatter
 from .bootstrap import Estimate
 from .ensemble import Mean
 from .powerlaw import amplitude
+from .report_text import pm
 from .style import histograms, legend_by_size, new_figure, size_colors, styled
 
 
@@ -68,7 +69,7 @@ def fig5_self_averaging(by_W: pd.DataFrame, exponents: dict[str, Estimate],
                 e = exponents.get(f"{obs}_{tag}", Estimate(np.nan, np.nan))
                 color = f"C{i}"
                 panel.plot(part["W"], part[key], "o", color=color,
-                           label=f"{labels.get(obs, obs)}: a = {e.value:.2f} ± {e.error:.2f}")
+                           label=f"{labels.get(obs, obs)}: a = {pm(e.value, e.error)}")
                 _power_line(panel, part["W"].to_numpy(), part[key].to_numpy(), -e.value,
                             color=color, ls="--")
             panel.set(xscale="log", yscale="log", xlabel="$W$", ylabel="$R_V$")
@@ -143,7 +144,7 @@ def figA8_backbone(by_W: pd.DataFrame, dimension: Estimate) -> Figure:
         fig, ax = new_figure()
         a = ax[0, 0]
         a.errorbar(by_W["W"], by_W["psi_c_Nb_mean"], yerr=by_W["psi_c_Nb_sem"], fmt="o",
-                   color="k", label=rf"$d_f$ = {dimension.value:.2f} ± {dimension.error:.2f}")
+                   color="k", label=rf"$d_f$ = {pm(dimension.value, dimension.error)}")
         _power_line(a, by_W["W"].to_numpy(), by_W["psi_c_Nb_mean"].to_numpy(),
                     dimension.value, color="k", ls="--")
         a.set(xscale="log", yscale="log", xlabel="$W$", ylabel=r"$\psi_c N_b$")

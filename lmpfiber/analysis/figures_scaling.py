@@ -15,6 +15,7 @@ from .bootstrap import Estimate
 from .ensemble import Mean
 from .figures_critical import distributions
 from .powerlaw import amplitude
+from .report_text import pm
 from .style import legend_by_size, new_figure, shade_finite_size, size_colors, styled
 
 Means = dict[int, Mean]
@@ -156,7 +157,7 @@ def figA4_moments(ensemble: dict[str, tuple[np.ndarray, Means]],
             m = by_W[W].mean
             e = q.get(f"q{col[1:]}", Estimate(np.nan, np.nan))
             a.plot(excess, m, "o", ms=3, color=f"C{i}",
-                   label=rf"$M_{col[1:]}$: $q$ = {e.value:.2f} ± {e.error:.2f}")
+                   label=rf"$M_{col[1:]}$: $q$ = {pm(e.value, e.error)}")
             amp = amplitude(excess, m, e.value)
             if np.isfinite(amp):
                 a.plot(excess, amp * excess ** e.value, "--", color=f"C{i}", lw=0.8)

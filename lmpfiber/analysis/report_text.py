@@ -75,19 +75,24 @@ def values_table(s: dict) -> str:
     return "\n".join([head] + [_row(r) for r in s["comparison"]])
 
 
+def _cell(s: dict, key: str, W: str) -> str:
+    d = s.get(f"{key}_mean_by_W", {})
+    return pm(d.get(W), s.get(f"{key}_sem_by_W", {}).get(W)) if W in d else "—"
+
+
+def _g(value) -> str:
+    return "—" if value is None else f"{value:.3g}"
+
+
 def by_size_table(s: dict) -> str:
     """The markdown table of the critical point by W (means with standard errors)."""
     lines = ["| W | curves | seeds | <gamma_c> | V(gamma_c) | R_V(gamma_c) | <K_c> | "
              "<K_c / rho> | <psi_c> |", "|---|---|---|---|---|---|---|---|---|"]
     for W, n in s["n_curves_by_W"].items():
-        def cell(key):
-            d = s.get(f"{key}_mean_by_W", {})
-            return pm(d.get(W), s.get(f"{key}_sem_by_W", {}).get(W)) if W in d else "—"
-        var, rv = s["gamma_c_var_by_W"].get(W), s["RV_gamma_c_by_W"].get(W)
-        lines.append(f"| {W} | {n} | {s['n_seeds_by_W'][W]} | {cell('gamma_c')} | "
-                     f"{'—' if var is None else f'{var:.3g}'} | "
-                     f"{'—' if rv is None else f'{rv:.3g}'} | {cell('Kc')} | "
-                     f"{cell('Kc_over_rho')} | {cell('psi_c')} |")
+        lines.append(f"| {W} | {n} | {s['n_seeds_by_W'][W]} | {_cell(s, 'gamma_c', W)} | "
+                     f"{_g(s['gamma_c_var_by_W'].get(W))} | {_g(s['RV_gamma_c_by_W'].get(W))} "
+                     f"| {_cell(s, 'Kc', W)} | {_cell(s, 'Kc_over_rho', W)} | "
+                     f"{_cell(s, 'psi_c', W)} |")
     return "\n".join(lines)
 
 
@@ -168,7 +173,7 @@ def markdown(s: dict) -> str:
              f"System analysed: model {sys_['model']}, d = {sys_['dim']}, z = {sys_['z']}; "
              f"sizes W: {sizes}. Table digest {s['table_digest']}. Errors: bootstrap over "
              f"seeds within each W ({s['bootstrap']['n_resamples']} resamples, seed "
-             f"{s['bootstrap']['seed']}); nu: {NU_SOURCE.get(s['nu_source'], s['nu_source'])}.", "",
+             f"{s['bootstrap']['seed']}); nu {NU_SOURCE[s['nu_source']]}.", "",
              "## Critical point by size", "", by_size_table(s), "",
              "## Fitted values", "", values_table(s), "",
              "The paper's f error is the standard deviation of its samples (Fig. 8b); ours are "
