@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
@@ -31,8 +32,8 @@ def _power_line(ax, W: np.ndarray, y: np.ndarray, exponent: float, **kw) -> None
         ax.plot(grid, amp * grid ** exponent, **kw)
 
 
-def distributions(ax_raw, ax_scaled, samples: pd.DataFrame, column: str, xlabel: str,
-                  scale: str = "standard", exponent: float = float("nan")) -> None:
+def distributions(ax_raw: Axes, ax_scaled: Axes, samples: pd.DataFrame, column: str,
+                  xlabel: str, scale: str = "standard", exponent: float = float("nan")) -> None:
     """Histograms of ``column`` by W, and rescaled: ``"standard"`` (X - <X>)/sd(X),
     ``"mean"`` X/<X>, or ``"power"`` (X - <X>) W^(exponent/2) (V ~ W^-exponent)."""
     raw = _by_size(samples, column)

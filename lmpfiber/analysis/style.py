@@ -15,6 +15,7 @@ from typing import Iterable, Iterator
 import matplotlib
 import matplotlib.style
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ..io.atomic import atomic_path
@@ -71,13 +72,13 @@ def save(fig: Figure, folder: str | os.PathLike, name: str,
     return files
 
 
-def legend_by_size(ax, title: str = "W") -> None:
+def legend_by_size(ax: Axes, title: str = "W") -> None:
     """A legend of the labelled artists of ``ax``, titled by the size symbol."""
     if ax.get_legend_handles_labels()[0]:
         ax.legend(title=title)
 
 
-def shade_finite_size(ax, x_max: float = 1.0) -> None:
+def shade_finite_size(ax: Axes, x_max: float = 1.0) -> None:
     """Shade the finite-size-dominated region x < ``x_max`` (paper Figs. 9, A10); call after
     the data are drawn (the x limits stay)."""
     lo, hi = ax.get_xlim()
@@ -86,7 +87,7 @@ def shade_finite_size(ax, x_max: float = 1.0) -> None:
     ax.set_xlim(lo, hi)
 
 
-def histograms(ax, values: dict, *, xlabel: str, density: bool = True) -> None:
+def histograms(ax: Axes, values: dict, *, xlabel: str, density: bool = True) -> None:
     """Step histograms of ``values[label]`` on shared bins, one colour per label."""
     pooled = np.concatenate([np.asarray(v, float) for v in values.values()])
     pooled = pooled[np.isfinite(pooled)]
