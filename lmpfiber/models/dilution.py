@@ -105,8 +105,9 @@ class _Graph:
         self.n_nodes += (d > 0) - (self.deg[v] > 0)
         self.deg[v] = d
 
-    def remove(self, bonds: list[int]) -> list[int]:
-        """Remove ``bonds`` and the dangling cascade they create; return every removed bond."""
+    def remove(self, bonds: list[int], cascade: bool = True) -> list[int]:
+        """Remove ``bonds`` and (``cascade``) the dangling cascade they create; return every
+        removed bond."""
         removed = []
         stack = list(bonds)
         while stack:
@@ -118,7 +119,7 @@ class _Graph:
             removed.append(b)
             for v in self.ends[b]:
                 self._set_degree(v, self.deg[v] - 1)
-                if self.deg[v] == 1:
+                if cascade and self.deg[v] == 1:
                     stack.extend(c for c in self.adj[v] if self.alive[c])
         return removed
 
@@ -146,12 +147,14 @@ def prune_dangling(network: Network) -> Network:
 
 
 def dilute(network: Network, *, z: float, rng: np.random.Generator,
-           crosslinks: bool = False) -> Network:
+           crosslinks: bool = False, prune_after: bool = False) -> Network:
     """Randomly remove bonds until the connectivity reaches ``z``; the result has no dangling bonds.
 
     z is :attr:`Network.z` (2 Nb / N over bonded nodes), or with ``crosslinks`` the
     connectivity over crosslinks, :attr:`Network.z_crosslinks` (degree-2 nodes contracted;
-    N below is then the number of crosslinks).
+    N below is then the number of crosslinks). With ``prune_after`` the bonds are cut in the
+    paper's order (:func:`_cut_then_prune`): z is reached before the dangling bonds are
+    pruned, and the final connectivity lies above it.
 
     Existing dangling bonds are pruned first. Then, one at a time, a random bond is removed
     together with the dangling cascade it creates (rather than diluting first and pruning
@@ -170,6 +173,37 @@ def dilute(network: Network, *, z: float, rng: np.random.Generator,
         over = " over crosslinks" if crosslinks else ""
         raise ParameterError("z", f"target connectivity{over} must be in (0, {z_cur:.6g}] (the "
                                   f"connectivity after pruning dangling bonds), got {z!r}")
+
+    if prune_after:
+        return _cut_then_prune(network, graph, target, rng)
+    return _cut_with_cascades(network, graph, target, rng)
+
+
+def _cut_then_prune(network: Network, graph: _Graph, target: float,
+                    rng: np.random.Generator) -> Network:
+    """The paper's order (Models: "we randomly cut bonds until the desired average
+    connectivity z < z_c is reached. Any remaining dangling bonds are removed"): bonds are cut
+    one at a time in random order (the order :func:`dilute` tries them in), without their
+    dangling cascade, until z reaches ``target`` (of the two states around it, the nearer),
+    then the dangling bonds are pruned; the final z lies above the target (triangular
+    z = 3.3: ~3.43)."""
+    for b in rng.permutation(len(graph.alive)):
+        if not graph.alive[b]:
+            continue
+        before = graph.z
+        removed = graph.remove([int(b)], cascade=False)
+        if graph.z <= target:
+            if target - graph.z > before - target:
+                graph.restore(removed)
+            break
+    graph.prune()
+    return network.subset(np.array(graph.alive, dtype=bool))
+
+def _cut_with_cascades(network: Network, graph: _Graph, target: float,
+                       rng: np.random.Generator) -> Network:
+    """:func:`dilute` by removals with their dangling cascades, to within one bond of
+    ``target`` (the docstring there)."""
+    z_cur = graph.z
 
     def within(zz: float, n_nodes: int) -> bool:
         return n_nodes > 0 and abs(zz - target) <= 2.0 / n_nodes

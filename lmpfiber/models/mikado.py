@@ -120,9 +120,12 @@ def _merge_short(network: Network, min_segment: float) -> Network:
           Option("density", "mikado: line density N L^2 / W^2 (default 7)"),
           Option("length", "mikado: fiber length L < W/2 (default density / sqrt(pi))"),
           Option("min_segment", "mikado: merge crosslinks closer than this along a fiber"),
+          Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
+                                "order; the final z lies above the target)", None),
           summary="random straight fibers of length L crosslinked where they cross")
 def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = None,
-           z: float | None = None, min_segment: float | None = None) -> Network:
+           z: float | None = None, min_segment: float | None = None,
+           prune_after: bool = False) -> Network:
     """Mikado network in a periodic W x W box, dangling ends removed, optionally diluted
     (paper, Models).
 
@@ -144,6 +147,8 @@ def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = 
         If given (> 0), crosslinks closer than this along a fiber are merged, repeatedly,
         until every rest length is >= min_segment (module docstring: this removes the
         stiffest springs and kinks the fibers slightly). None (default) keeps every crossing.
+    prune_after : bool
+        Cut bonds until z is reached, then prune the dangling bonds (the paper's order).
 
     Returns
     -------
@@ -170,7 +175,8 @@ def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = 
     if min_segment is not None:
         network = merge_collinear(prune_dangling(_merge_short(network, float(min_segment))))
     if z is not None:
-        network = merge_collinear(dilute(network, z=z, rng=rng, crosslinks=True))
+        network = merge_collinear(dilute(network, z=z, rng=rng, crosslinks=True,
+                                         prune_after=prune_after))
     return network
 
 

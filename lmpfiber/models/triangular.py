@@ -12,6 +12,10 @@ a line at one of its fiber ends. After the cut, :func:`dilute` brings the networ
 and :func:`prune_dangling` removes dangling bonds, so the target z is reached within one
 bond after pruning (|z_final - z| <= 2 / N_final). Rest lengths are the built bond lengths
 (stress free).
+
+Phantomization: at every node one of the three crossing lattice lines is detached at random;
+its two bonds at the node merge into one straight bond skipping the node (rest length 2, 3,
+... for chains of detachments).
 """
 
 from __future__ import annotations
@@ -59,9 +63,11 @@ def _lattice_lines(W: int) -> list[tuple[int, np.ndarray]]:
           Option("cut", "triangular: keep system-spanning fibers", None, flag="--no-cut",
                  invert=True),
           Option("phantom", "triangular: phantomize (z <= 4)", None),
+          Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
+                                "order; the final z lies above the target)", None),
           summary="diluted (or phantomized) triangular lattice of straight fibers")
 def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
-               phantom: bool = False) -> Network:
+               phantom: bool = False, prune_after: bool = False) -> Network:
     """Triangular fiber network of W x W nodes, optionally phantomized, cut and diluted.
 
     Parameters
@@ -76,9 +82,11 @@ def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
     cut : bool
         Remove one random bond from every fiber (no system-spanning fibers; default True).
     phantom : bool
-        At every node detach one of the three crossing lattice lines at random: its two bonds
-        at the node merge into one straight bond skipping the node (rest length 2, 3, ... for
-        chains of detachments), so the full phantomized lattice has z = 4.
+        At every node detach one of the three crossing lattice lines at random (module
+        docstring); the full phantomized lattice has z = 4.
+    prune_after : bool
+        Cut bonds until z, then prune the dangling bonds (the paper's order, :func:`dilute`);
+        default False: z is the connectivity after pruning.
 
     Returns
     -------
@@ -103,10 +111,7 @@ def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
         detached = weight.argmax(axis=1)
     bonds, rest, fibers = _bonds(lines, line_fibers, detached, W)
     if cut:
-        first = np.lexsort((rng.random(len(fibers)), fibers))
-        is_first = np.r_[True, fibers[first][1:] != fibers[first][:-1]]
-        keep = np.ones(len(fibers), dtype=bool)
-        keep[first[is_first]] = False
+        keep = _one_cut_per_fiber(fibers, rng)
         bonds, rest, fibers = bonds[keep], rest[keep], fibers[keep]
     box = Box((float(W), W * _SQRT3_2))
     i, j = np.arange(n) % W, np.arange(n) // W
@@ -118,7 +123,7 @@ def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
                                   f"the minimum-image convention cannot hold ({exc}); use a "
                                   f"larger W than {W} or another seed") from None
     if z is not None:
-        network = dilute(network, z=z, rng=rng)
+        network = dilute(network, z=z, rng=rng, prune_after=prune_after)
     return prune_dangling(network)
 
 
@@ -156,3 +161,12 @@ def _bonds(lines: list[tuple[int, np.ndarray]], line_fibers: list[np.ndarray],
         rest.append((nxt - kept - 1) % len(path) + 1.0)
         fibers.append(fib[kept])
     return np.concatenate(bonds), np.concatenate(rest), np.concatenate(fibers)
+
+
+def _one_cut_per_fiber(fibers: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Mask of the bonds kept when one random bond of every fiber is cut."""
+    first = np.lexsort((rng.random(len(fibers)), fibers))
+    is_first = np.r_[True, fibers[first][1:] != fibers[first][:-1]]
+    keep = np.ones(len(fibers), dtype=bool)
+    keep[first[is_first]] = False
+    return keep

@@ -17,7 +17,7 @@ from scipy.spatial import Voronoi
 from ..errors import ParameterError, check_range
 from ..physics.network import Box, Network
 from .dilution import dilute, prune_dangling
-from .registry import register
+from .registry import Option, register
 
 #: Image shifts of the 3 x 3 periodic patch; index 4 is the unshifted box.
 _SHIFTS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=np.int64)
@@ -37,8 +37,12 @@ def _vertex_keys(seeds: np.ndarray, n: int) -> np.ndarray:
     return key.reshape(len(key), 9)
 
 
-@register("voronoi", summary="edges of the Voronoi tessellation of random seeds")
-def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
+@register("voronoi", Option("prune_after", "cut bonds until z, then prune dangling bonds (the "
+                                           "paper's order; the final z lies above the target)",
+                             None),
+          summary="edges of the Voronoi tessellation of random seeds")
+def voronoi(*, W: float, seed: int, z: float | None = None, prune_after: bool = False
+            ) -> Network:
     """Periodic 2D Voronoi network of round(W^2/2) random seeds in a W x W box (paper, Models).
 
     Parameters
@@ -49,6 +53,8 @@ def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
         Seed of ``np.random.default_rng``; the same arguments give an identical network.
     z : float, optional
         Target connectivity in (0, 3]; None keeps the full tessellation (every node degree 3).
+    prune_after : bool
+        Cut bonds until z is reached, then prune the dangling bonds (the paper's order).
 
     Returns
     -------
@@ -69,7 +75,7 @@ def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
     rest = np.linalg.norm(box.minimum_image(positions[node[:, 1]] - positions[node[:, 0]]), axis=1)
     network = Network(positions, box, node, rest)
     if z is not None:
-        network = dilute(network, z=z, rng=rng)
+        network = dilute(network, z=z, rng=rng, prune_after=prune_after)
     return prune_dangling(network)
 
 

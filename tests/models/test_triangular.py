@@ -220,3 +220,26 @@ def test_length_density_of_the_full_triangular_lattice():
     # 3 unit bonds per node, sqrt(3)/2 area per node: rho = 2 sqrt(3)
     net = triangular(W=8, seed=0, cut=False)
     assert net.length_density == pytest.approx(2 * np.sqrt(3), rel=1e-12)
+
+
+def test_prune_after_cuts_to_z_then_prunes():
+    """dilute(prune_after=True) is the paper's order: bonds cut in the random order until
+    2 Nb / N reaches z (the nearer state around it), then the dangling cascade pruned; the same
+    network as an independent implementation of that order, with z above the target."""
+    from lmpfiber.models import dilute, prune_dangling
+    start = triangular(W=30, seed=2)  # cut, undiluted: no dangling bond
+    net = dilute(start, z=3.3, rng=np.random.default_rng(5), prune_after=True)
+    keep = np.ones(start.n_bonds, dtype=bool)
+    deg = start.degree().astype(int)
+    z_of = lambda: 2 * keep.sum() / (deg > 0).sum()  # noqa: E731
+    for b in np.random.default_rng(5).permutation(start.n_bonds):
+        before = z_of()
+        keep[b] = False
+        np.subtract.at(deg, start.bonds[b], 1)
+        if z_of() <= 3.3:
+            if 3.3 - z_of() > before - 3.3:
+                keep[b] = True
+            break
+    assert net == prune_dangling(start.subset(keep))
+    assert (net.degree() != 1).all() and 3.35 < net.z < 3.5
+    assert triangular(W=30, z=3.3, seed=2) == triangular(W=30, z=3.3, seed=2, prune_after=False)
