@@ -183,3 +183,54 @@ def add_data(p: argparse.ArgumentParser) -> None:
     p.add_argument("data", type=Path, help="LAMMPS data file (atom_style bond, harmonic bonds)")
     p.add_argument("--dim", type=int, choices=(2, 3), default=None,
                    help="dimension (default: 2 when all atoms share one z)")
+
+
+def add_dump(p: argparse.ArgumentParser, what: str) -> None:
+    """--dump and --dump-every: a trajectory of relaxed states (``what`` says which)."""
+    p.add_argument("--dump", type=Path, default=None, metavar="TRAJ.lammpstrj",
+                   help=f"write a trajectory of {what}: TRAJ.lammpstrj (atoms), "
+                        "TRAJ.bonds.lammpstrj (bond lengths and forces), TRAJ.frames.txt "
+                        "(gamma, energy, stress, box per frame) and TRAJ.data (the network)")
+    p.add_argument("--dump-every", type=number("--dump-every", int), default=1, metavar="K",
+                   help="a frame of every K-th of those states, the first included (default 1)")
+
+
+def axes_pair(flag: str):
+    """argparse type: two coordinate axes, e.g. 'x,z' -> (0, 2)."""
+    def parse(text: str) -> tuple[int, int]:
+        names = tuple(a.strip() for a in text.split(","))
+        if len(names) != 2 or not set(names) <= set("xyz") or names[0] == names[1]:
+            raise argparse.ArgumentTypeError(f"{flag} must be two different axes of x, y, z "
+                                             f"such as 'x,z', got {text!r}")
+        return tuple("xyz".index(a) for a in names)
+    return parse
+
+
+def number_pair(flag: str):
+    """argparse type: two numbers 'lo,hi' with lo < hi."""
+    def parse(text: str) -> tuple[float, float]:
+        try:
+            lo, hi = (float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be two numbers 'lo,hi', got "
+                                             f"{text!r}") from None
+        if not lo < hi:
+            raise argparse.ArgumentTypeError(f"{flag} needs lo < hi, got {text!r}")
+        return lo, hi
+    return parse
+
+
+def add_frames_source(p: argparse.ArgumentParser) -> None:
+    """A trajectory or sample record, --data, --gamma-c and the 3D view (--plane, --slab)."""
+    p.add_argument("source", type=Path,
+                   help="sample record (<stem>.json written with --dump) or trajectory "
+                        "(TRAJ.lammpstrj)")
+    p.add_argument("--data", type=Path, default=None,
+                   help="data file of a trajectory (default TRAJ.data)")
+    p.add_argument("--gamma-c", type=float, default=None,
+                   help="critical strain of a trajectory (a record has its own)")
+    p.add_argument("--plane", type=axes_pair("--plane"), default=None,
+                   help="3D: draw the projection onto these two axes (e.g. x,z: the shear "
+                        "plane)")
+    p.add_argument("--slab", type=number_pair("--slab"), default=None, metavar="LO,HI",
+                   help="3D: only what lies in LO <= third axis < HI (a slice)")

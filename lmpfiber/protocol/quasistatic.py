@@ -7,7 +7,7 @@ from typing import Any, Iterable
 import numpy as np
 import pandas as pd
 
-from ..engines.base import ShearEngine
+from ..engines.base import ShearEngine, StepResult
 from ..physics.conventions import shear_component
 from ..physics.shear import differential_modulus
 
@@ -19,14 +19,20 @@ def sweep(engine: ShearEngine, gammas: Iterable[float], *, relax_first: bool = T
     Columns: gamma, energy, sigma_xx ... sigma_yz, K (shear component of the engine's
     dimension, see :func:`differential_modulus`), iterations, evaluations, fnorm, fmax, stop,
     converged. When ``relax_first`` the starting strain is relaxed and recorded first.
+    ``progress(row)`` is called with every row as it is recorded (the engine then holds its
+    state).
     """
     rows = []
-    if relax_first:
-        rows.append(engine.relax().as_row())
-    for g in gammas:
-        rows.append(engine.step_to(float(g)).as_row())
+
+    def record(step: StepResult) -> None:
+        rows.append(step.as_row())
         if progress is not None:
             progress(rows[-1])
+
+    if relax_first:
+        record(engine.relax())
+    for g in gammas:
+        record(engine.step_to(float(g)))
     table = pd.DataFrame(rows)
     comp = shear_component(engine.network.dim)
     table.insert(table.columns.get_loc("iterations"), "K",

@@ -48,3 +48,25 @@ def test_shear_deck_matches_python_driver(diluted12, tmp_path):
 def test_templates_are_package_data():
     names = {p.name for p in Path(template_dir()).glob("*.lmp")}
     assert {"shear.lmp", "setup.lmp", "step.lmp", "deform.lmp", "relax.lmp", "restore.lmp"} <= names
+
+
+def test_shear_deck_writes_the_trajectory_of_the_driver(diluted12, tmp_path):
+    """``-var dump`` in the deck and ``lmpfiber shear --dump`` write the same three files."""
+    from lmpfiber.cli import main
+    from lmpfiber.io.trajectory_files import TrajectoryFiles
+    data = tmp_path / "net.data"
+    write_data(diluted12, data)
+    proc = subprocess.run(
+        [lmp_executable(), "-in", str(template_dir() / "shear.lmp"), "-var", "templates",
+         str(template_dir()), "-var", "data", str(data), "-var", "gamma_max", "0.4",
+         "-var", "dgamma", "0.05", "-var", "dump", "deck", "-var", "dump_every", "3"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert main(["shear", str(data), "--gamma-max", "0.4", "--dgamma", "0.05", "-q",
+                 "-o", str(tmp_path / "sweep.csv"), "--dump", str(tmp_path / "drv.lammpstrj"),
+                 "--dump-every", "3"]) == 0
+    deck, drv = TrajectoryFiles.of(tmp_path / "deck"), TrajectoryFiles.of(tmp_path / "drv")
+    for a, b in ((deck.atoms, drv.atoms), (deck.bonds, drv.bonds), (deck.frames, drv.frames)):
+        assert a.read_bytes() == b.read_bytes(), a.name
+    assert deck.atoms.read_text().count("ITEM: TIMESTEP") == 3  # states 0, 3, 6 of 0..8
+    assert drv.data.is_file() and not deck.data.exists()

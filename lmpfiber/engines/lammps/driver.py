@@ -3,11 +3,14 @@
 One LAMMPS instance per :class:`LammpsShear`, reused across strain steps. Every LAMMPS command
 comes from the decks in ``templates/`` (setup, deform, relax, evaluate, restore); Python only
 sets the decks' variables, so the standalone ``lmp -in templates/shear.lmp`` run and this
-driver run the same commands.
+driver run the same commands. With ``dump=`` the driver writes a trajectory of the states it is
+asked to record (:meth:`LammpsShear.write_frame`, decks ``dump`` and ``frame``), the files of
+:mod:`lmpfiber.io.trajectory_files`.
 """
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import tempfile
@@ -20,6 +23,7 @@ import numpy as np
 from ...physics.conventions import MU, force_floor, stress_from_pressure, strain_from_tilt
 from ...errors import LammpsError, ParameterError, check_range
 from ...io import write_data
+from ...io.trajectory_files import TrajectoryFiles
 from ...physics.network import Box, Network
 from ...solvers.polish import polish_bonds
 from ..base import StepResult, check_loosen
@@ -66,11 +70,15 @@ class LammpsShear:
                  0 (default) runs central forces with no angle style and no angles
     comm_cutoff  ghost-atom shell (length); default 2.5 x the longest rest length
     cmdargs      extra LAMMPS command-line arguments (e.g. ``["-echo", "screen"]``)
+    dump         trajectory (``traj.lammpstrj`` or its stem ``traj``): the driver writes the
+                 network's data file ``traj.data`` and, on each :meth:`write_frame`, one frame of
+                 the dumps (:class:`~lmpfiber.io.trajectory_files.TrajectoryFiles`); None: none.
+                 Dumping does not change the relaxations.
     """
 
     def __init__(self, network: Network, *, minimizer: Minimizer = Minimizer(), mu: float = MU,
                  kappa: float = 0.0, comm_cutoff: float | None = None,
-                 cmdargs: list[str] | None = None):
+                 cmdargs: list[str] | None = None, dump: str | os.PathLike | None = None):
         self.network = network
         self.minimizer = minimizer
         self.mu = mu
@@ -104,6 +112,18 @@ class LammpsShear:
                   maxeval=minimizer.maxeval, min_style=minimizer.style, gamma=0.0)
         self._run("setup")
         self._tilt0 = float(self._lmp.extract_variable("tilt0"))
+        self._stale = False  # forces and thermo of another state (after restore_state)
+        self.trajectory = None if dump is None else self._start_trajectory(dump)
+        self.frames = 0
+
+    def _start_trajectory(self, dump: str | os.PathLike) -> TrajectoryFiles:
+        """The trajectory's files: the data file written, the dumps prepared (deck ``dump``)."""
+        files = TrajectoryFiles.of(dump)
+        files.data.parent.mkdir(parents=True, exist_ok=True)
+        write_data(self.network, files.data, mu=self.mu, kappa=self.kappa)
+        self._set(dump_atoms=files.atoms, dump_bonds=files.bonds, dump_frames=files.frames)
+        self._run("dump")
+        return files
 
     # -- LAMMPS plumbing ---------------------------------------------------------------------
     def _set(self, **variables) -> None:
@@ -142,6 +162,7 @@ class LammpsShear:
         if longest >= self.comm_cutoff:
             raise LammpsError(f"a bond stretched to {longest:.6g}, beyond comm_cutoff = "
                               f"{self.comm_cutoff:.6g}: LAMMPS may have lost it; raise comm_cutoff")
+        self._stale = False
         lmp = lammps_module()
         p = np.array(self._lmp.numpy.extract_compute("lmpf_p", lmp.LMP_STYLE_GLOBAL,
                                                      lmp.LMP_TYPE_VECTOR), dtype=float)
@@ -199,6 +220,7 @@ class LammpsShear:
         """Energy, stress (Voigt, sigma = -p) and forces (N, dim) of the current configuration,
         without relaxing it (``run 0``)."""
         self._run("evaluate")
+        self._stale = False
         lmp = lammps_module()
         p = np.array(self._lmp.numpy.extract_compute("lmpf_p", lmp.LMP_STYLE_GLOBAL,
                                                      lmp.LMP_TYPE_VECTOR), dtype=float)
@@ -235,6 +257,26 @@ class LammpsShear:
         self._run("restore")
         self._scatter(state.positions)
         self._gamma = state.gamma
+        self._stale = True
+
+    def write_frame(self) -> int:
+        """Append the current state to the trajectory (deck ``frame``) and return its frame
+        number (from 0). After :meth:`restore_state` the forces and stress of the restored
+        positions are evaluated first (``run 0``), and the positions and image flags put back
+        as they were, so the state the next relaxation starts from is unchanged."""
+        if self.trajectory is None:
+            raise ParameterError("dump", "this engine writes no trajectory; create it with "
+                                         "LammpsShear(..., dump='traj.lammpstrj')")
+        if self._stale:
+            x, image = self._lmp.gather_atoms("x", 1, 3), self._lmp.gather_atoms("image", 0, 3)
+            self._run("evaluate")
+            self._lmp.scatter_atoms("x", 1, 3, x)
+            self._lmp.scatter_atoms("image", 0, 3, image)
+            self._stale = False
+        self._set(gamma=self._gamma)
+        self._run("frame")
+        self.frames += 1
+        return self.frames - 1
 
     def close(self) -> None:
         if getattr(self, "_lmp", None) is not None:
