@@ -8,7 +8,8 @@ from pathlib import Path
 
 from ..jobs import SampleJob
 from ..protocol import preset
-from .options import add_minimizer, add_model, add_protocol, minimizer, model_params, protocol
+from .options import (add_dump, add_minimizer, add_model, add_protocol, minimizer, model_params,
+                      protocol)
 from .progress import bar, protocol_steps
 
 
@@ -22,6 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="bending rigidity along fibers, energy x length (default 0: central "
                         "forces). > 0: central-force gamma_c first, then sweeps below and above "
                         "it with bending (FIRE polish instead of newton); stem gets _kappa<K>")
+    add_dump(p, "gamma = 0, the floppy bracketing states and the sweep from gamma_c (the "
+                "first is the critical state) of each direction; kappa > 0: the bending "
+                "sweeps. The record names the trajectory")
     p.add_argument("-o", "--output", type=Path, required=True, help="folder of the records")
     p.add_argument("--force", action="store_true", help="redo a sample whose record exists")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -38,7 +42,8 @@ def run(args: argparse.Namespace) -> None:
     progress = bar(1 + int(bool(job.kappa)) + 2 * per_direction, job.stem, args.quiet)
     try:
         path, result = job.write(args.output, force=args.force,
-                                 on_step=protocol_steps(progress, bisections))
+                                 on_step=protocol_steps(progress, bisections), dump=args.dump,
+                                 dump_every=args.dump_every)
     finally:
         progress.close()
     if result is None:

@@ -15,11 +15,12 @@ from typing import Any, Callable, Mapping
 import pandas as pd
 
 from ..engines.lammps import LammpsShear, Minimizer
-from ..errors import ParameterError, check_range
+from ..errors import ParameterError, check_integer, check_range
 from ..models import generate, lookup
 from ..physics.network import Network
 from ..protocol import BendingRun, Protocol, SampleRun, preset, run_bending_sample, run_sample
 from ..records import record_exists, write_record
+from .frames import SampleFrames, relative_entry
 from .metadata import bending_metadata, sample_metadata
 
 
@@ -86,8 +87,14 @@ class SampleJob:
         return generate(self.model, **self.params)
 
     def run(self, *, journal: str | os.PathLike | None = None,
-            on_step: Callable[[dict], None] | None = None) -> SampleResult:
-        """Generate the network and run the protocol on it (``journal``: resume file)."""
+            on_step: Callable[[dict], None] | None = None,
+            dump: str | os.PathLike | None = None, dump_every: int = 1) -> SampleResult:
+        """Generate the network and run the protocol on it (``journal``: resume file).
+
+        ``dump``: write a trajectory (``traj.lammpstrj`` or its stem) of the states of
+        :mod:`lmpfiber.jobs.frames`, every ``dump_every``-th; the metadata's ``trajectory``
+        names its files and the table row of each frame. Dumping does not change the run."""
+        check_integer("dump_every", dump_every, 1)
         net = self.network()
         engine: dict[str, Any] = {"name": "lammps", "mu": self.mu,
                                   "minimizer": asdict(self.minimizer)}
@@ -97,24 +104,34 @@ class SampleJob:
                 bend_min = (replace(self.minimizer, polish="fire")
                             if self.minimizer.polish == "newton" else self.minimizer)
                 bend = stack.enter_context(LammpsShear(net, minimizer=bend_min, mu=self.mu,
-                                                       kappa=self.kappa))
+                                                       kappa=self.kappa, dump=dump))
                 engine["bending_minimizer"] = asdict(bend_min)
-            sim = stack.enter_context(LammpsShear(net, minimizer=self.minimizer, mu=self.mu))
+            sim = stack.enter_context(LammpsShear(net, minimizer=self.minimizer, mu=self.mu,
+                                                  dump=None if self.kappa else dump))
             engine["lammps_version"] = sim.lammps_version
             engine["ftol"] = sim.ftol  # the tolerance used (ftol None: the default)
-            kwargs = dict(directions=self.directions, on_step=on_step, journal=journal)
+            frames = None if dump is None else SampleFrames(
+                bend or sim, dump_every, bending=bool(self.kappa), on_step=on_step)
+            kwargs = dict(directions=self.directions, journal=journal,
+                          on_step=on_step if frames is None else frames)
             run = (run_bending_sample(sim, bend, self.protocol, **kwargs) if bend is not None
                    else run_sample(sim, self.protocol, **kwargs))
         make = bending_metadata if self.kappa else sample_metadata
         meta = make(run, network=net, model={"model": self.model, **self.params},
                     protocol=self.protocol, engine=engine)
+        if frames is not None:
+            meta["trajectory"] = frames.entry()
         return SampleResult(run.table, meta, run)
 
     def write(self, folder: str | os.PathLike, *, force: bool = False,
-              on_step: Callable[[dict], None] | None = None) -> tuple[Path, SampleResult | None]:
+              on_step: Callable[[dict], None] | None = None,
+              dump: str | os.PathLike | None = None, dump_every: int = 1
+              ) -> tuple[Path, SampleResult | None]:
         """Run the sample into its record ``folder/<stem>.json`` (resuming from
         ``<stem>.journal`` if a run was killed); an intact record is kept (result None)
-        unless ``force``. Returns the record's path and the result."""
+        unless ``force``. ``dump``, ``dump_every``: as :meth:`run` (the record names the
+        trajectory's files relative to its folder). Returns the record's path and the
+        result."""
         folder = Path(folder)
         path, journal = folder / f"{self.stem}.json", folder / f"{self.stem}.journal"
         if record_exists(path) and not force:
@@ -122,7 +139,11 @@ class SampleJob:
             return path, None
         if force:
             journal.unlink(missing_ok=True)
-        result = self.run(journal=journal, on_step=on_step)  # the journal makes the folder
-        write_record(path, result.table, result.metadata)
+        result = self.run(journal=journal, on_step=on_step, dump=dump,
+                          dump_every=dump_every)  # the journal makes the folder
+        meta = result.metadata
+        if "trajectory" in meta:
+            meta = {**meta, "trajectory": relative_entry(meta["trajectory"], folder)}
+        write_record(path, result.table, meta)
         journal.unlink(missing_ok=True)
         return path, result
