@@ -63,20 +63,65 @@ def _cell_outline(box: Box) -> np.ndarray:
     return np.array([[pts[a], pts[b]] for a, b in edges])
 
 
+def plane_segments(segments: np.ndarray, bond: np.ndarray, plane: tuple[int, int],
+                   slab: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """3D pieces (M, 2, 3) projected onto the coordinate ``plane`` (two axes, e.g. (0, 2) for
+    the x-z shear plane), optionally only those whose midpoint lies in ``slab`` = (lo, hi)
+    along the third axis (a slice); returns (segments (M', 2, 2), bond (M',))."""
+    plane = tuple(int(a) for a in plane)
+    if len(plane) != 2 or len(set(plane)) != 2 or not set(plane) <= {0, 1, 2}:
+        raise ParameterError("plane", f"must be two different axes of 0, 1, 2, got {plane}")
+    if slab is not None:
+        depth = ({0, 1, 2} - set(plane)).pop()
+        mid = segments[:, :, depth].mean(axis=1)
+        keep = (mid >= slab[0]) & (mid < slab[1])
+        segments, bond = segments[keep], bond[keep]
+    return segments[:, :, list(plane)], bond
+
+
+def _bond_lines(network: Network, positions: np.ndarray | None, box: Box,
+                select: np.ndarray | None, plane: tuple[int, int] | None,
+                slab: tuple[float, float] | None):
+    """The periodic pieces of the selected bonds and the cell outline, projected to ``plane``
+    if one is given (3D)."""
+    segments, bond = periodic_segments(network, positions, box)
+    if select is not None:
+        select = np.asarray(select, dtype=bool)
+        if select.shape != (network.n_bonds,):
+            raise ParameterError("select", f"needs one flag per bond ({network.n_bonds}), got "
+                                           f"shape {select.shape}")
+        keep = select[bond]
+        segments, bond = segments[keep], bond[keep]
+    outline = _cell_outline(box)
+    if plane is not None:
+        if network.dim != 3:
+            raise ParameterError("plane", "projects 3D networks only")
+        segments, bond = plane_segments(segments, bond, plane, slab)
+        outline = outline[:, :, list(plane)]
+    return segments, bond, outline
+
+
 def draw_network(network: Network, ax, *, positions: np.ndarray | None = None,
                  box: Box | None = None, values: np.ndarray | None = None,
                  widths: np.ndarray | float = 0.6, color: str = "0.2", cmap: str = "viridis",
-                 vmin: float | None = None, vmax: float | None = None):
+                 vmin: float | None = None, vmax: float | None = None,
+                 select: np.ndarray | None = None, plane: tuple[int, int] | None = None,
+                 slab: tuple[float, float] | None = None, outline: bool = True):
     """Draw the bonds (and the cell outline) on ``ax``; return the bond collection.
 
     values  per-bond numbers (e.g. tension) mapped to colours with ``cmap`` (else ``color``)
     widths  line width(s) in points, scalar or per bond
-    ax      a 2D axes for 2D networks, a 3D axes (``projection="3d"``) for 3D ones
+    select  boolean mask of the bonds to draw (default all)
+    plane   3D only: draw on a 2D axes the projection onto two axes, e.g. (0, 2) (the x-z
+            shear plane); ``slab`` = (lo, hi) keeps the pieces whose midpoint lies in it along
+            the third axis (a slice)
+    ax      a 2D axes for 2D networks (and projections), a 3D axes (``projection="3d"``) else
     """
     box = network.box if box is None else box
-    segments, bond = periodic_segments(network, positions, box)
+    segments, bond, cell = _bond_lines(network, positions, box, select, plane, slab)
     widths = np.broadcast_to(np.asarray(widths, dtype=float), (network.n_bonds,))
-    kind = LineCollection if network.dim == 2 else Line3DCollection
+    flat = network.dim == 2 or plane is not None
+    kind = LineCollection if flat else Line3DCollection
     lines = kind(segments, linewidths=widths[bond], capstyle="round")
     if values is None:
         lines.set_color(color)
@@ -88,20 +133,23 @@ def draw_network(network: Network, ax, *, positions: np.ndarray | None = None,
         lines.set_array(values[bond])
         lines.set_cmap(cmap)
         lines.set_clim(vmin, vmax)
-    outline = kind(_cell_outline(box), colors="0.6", linewidths=0.8, linestyles="--")
-    if network.dim == 2:
-        ax.add_collection(outline)
-        ax.add_collection(lines)
+    collections = ([kind(cell, colors="0.6", linewidths=0.8, linestyles="--")] if outline
+                   else []) + [lines]
+    if flat:
+        for c in collections:
+            ax.add_collection(c)
+        lo = cell.reshape(-1, 2)
+        ax.set(xlim=(lo[:, 0].min(), lo[:, 0].max()), ylim=(lo[:, 1].min(), lo[:, 1].max()))
         ax.set_aspect("equal")
-        ax.autoscale_view()
-    else:
-        ax.add_collection3d(outline)
-        ax.add_collection3d(lines)
-        lo = _cell_outline(box).reshape(-1, 3)
-        ax.set(xlim=(lo[:, 0].min(), lo[:, 0].max()), ylim=(lo[:, 1].min(), lo[:, 1].max()),
-               zlim=(lo[:, 2].min(), lo[:, 2].max()), zlabel="z")
-        ax.set_box_aspect(np.ptp(lo, axis=0))
-    ax.set(xlabel="x", ylabel="y")
+        names = "xyz"
+        ax.set(xlabel=names[plane[0]] if plane else "x", ylabel=names[plane[1]] if plane else "y")
+        return lines
+    for c in collections:
+        ax.add_collection3d(c)
+    lo = cell.reshape(-1, 3)
+    ax.set(xlim=(lo[:, 0].min(), lo[:, 0].max()), ylim=(lo[:, 1].min(), lo[:, 1].max()),
+           zlim=(lo[:, 2].min(), lo[:, 2].max()), xlabel="x", ylabel="y", zlabel="z")
+    ax.set_box_aspect(np.ptp(lo, axis=0))
     return lines
 
 

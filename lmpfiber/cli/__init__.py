@@ -9,11 +9,11 @@ from __future__ import annotations
 import sys
 
 from ..errors import LmpfiberError
-from . import critical, draw, generate, plot, sample, shear, templates
+from . import critical, draw, generate, movie, picture, plot, sample, shear, templates
 from .options import Parser
 
 #: The command modules, in the order of ``lmpfiber --help``.
-COMMANDS = (generate, shear, templates, draw, critical, sample, plot)
+COMMANDS = (generate, shear, templates, draw, critical, sample, plot, picture, movie)
 
 
 def build_parser() -> Parser:
