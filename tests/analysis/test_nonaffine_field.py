@@ -6,7 +6,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from lmpfiber.analysis.nonaffine_field import draw_nonaffine, nonaffine_field, nonaffine_figure
+from lmpfiber.analysis.nonaffine_field import (CAP, draw_nonaffine, nonaffine_field,
+                                               nonaffine_figure)
 from lmpfiber.analysis.trajectory import FrameState
 from lmpfiber.errors import ParameterError
 from lmpfiber.observables.nonaffinity import differential_nonaffinity
@@ -49,7 +50,7 @@ def test_arrows_are_drawn_with_their_images_clipped_to_the_cell(tmp_path):
     field = nonaffine_field(frame(net, net.positions, net.box, 0.0),
                             frame(net, x + 0.01, box, 1e-3, 1))
     fig, ax = plt.subplots()
-    draw_nonaffine(ax, field, scale=2.0)
+    assert draw_nonaffine(ax, field, scale=2.0) == (2.0, 0)
     (quiver,) = [c for c in ax.collections if hasattr(c, "U")]
     assert len(quiver.U) == 9 * net.n_nodes
     assert quiver.get_clip_path() is not None
@@ -71,3 +72,24 @@ def test_3d_field_as_projection(tmp_path):
     assert err.value.name == "plane"
     nonaffine_figure([field], tmp_path / "p.png", plane=(0, 2), slab=(0.0, 2.0), dpi=60)
     assert (tmp_path / "p.png").read_bytes()[:8] == PNG
+
+
+def test_default_scale_and_capped_arrows():
+    """The 95th percentile arrow is drawn 0.8 l long; an outlier is capped at CAP l."""
+    net = random_network(2)
+    n = net.n_nodes
+    kick = np.zeros((n, 2))
+    kick[:, 0] = 0.01
+    kick[0, 0] += 1.5  # one node moving far (below half the box): an outlier
+    field = nonaffine_field(frame(net, net.positions, net.box, 0.0),
+                            frame(net, net.positions + kick, net.box, 1e-3, 1))
+    fig, ax = plt.subplots()
+    scale, capped = draw_nonaffine(ax, field)
+    (quiver,) = [c for c in ax.collections if hasattr(c, "U")]
+    plt.close(fig)
+    l0 = net.rest_lengths.mean()
+    u = np.linalg.norm(field.displacements, axis=1)
+    assert scale == pytest.approx(0.8 * l0 / np.percentile(u, 95))
+    assert capped == 1
+    drawn = np.hypot(quiver.U, quiver.V)[:n]
+    assert drawn[0] == pytest.approx(CAP * l0) and drawn[1:].max() < CAP * l0

@@ -14,6 +14,7 @@ from lmpfiber.analysis.trajectory_source import critical_pairs, open_frames, swe
 from lmpfiber.errors import DataFileError, ParameterError
 from lmpfiber.io.trajectory_files import TrajectoryFiles
 from lmpfiber.physics.shear import differential_modulus
+from pages import run_block
 from trajectories import sheared
 
 
@@ -95,3 +96,9 @@ def test_sweep_moduli_restart_where_the_strain_turns():
     np.testing.assert_allclose(K[:3], differential_modulus(gamma[:3], sigma[:3]))
     np.testing.assert_allclose(K[3:], differential_modulus(gamma[3:], sigma[3:]))
 
+
+def test_the_docs_example_runs(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    namespace = run_block("docs/trajectories.md", "## MDAnalysis")
+    assert namespace["last"].index == 10 and namespace["gamma"] == 0.5
+    assert len(namespace["f"]) == len(namespace["lengths"]) == namespace["net"].n_bonds
