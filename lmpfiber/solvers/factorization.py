@@ -14,6 +14,7 @@ import qdldl
 import scipy.sparse as sp
 
 from ..errors import ConvergenceError
+from .tally import counted_factorization
 
 
 class Factorizations:
@@ -59,7 +60,7 @@ class Factorizations:
         """The factorizations of canonical CSR ``matrix``'s pattern in this thread (a new
         instance when the pattern is not the last one seen)."""
         last = getattr(cls._cache, "last", None)
-        if (last is None or last.shape != matrix.shape
+        if (type(last) is not cls or last.shape != matrix.shape
                 or not all(np.array_equal(a, b)
                            for a, b in zip(last._csr, (matrix.indptr, matrix.indices)))):
             last = cls._cache.last = cls(matrix)
@@ -76,15 +77,22 @@ class Factorizations:
 
     def factor(self, data: np.ndarray, keep: int | None
                ) -> tuple[int, Callable[[np.ndarray], np.ndarray]] | None:
-        """(token, solver b -> M^-1 b) of the matrix M with ``data`` on this pattern if M is
-        positive definite (all pivots of L D L^T positive: by Sylvester's law of inertia the
-        pivot signs are the eigenvalue signs), else None. The slot of token ``keep`` is left
-        as it is."""
+        """(token, solver b -> M^-1 b) of the matrix M with upper-CSC ``data`` on this
+        pattern if M is positive definite, else None. The slot of token ``keep`` is left as
+        it is. Each call is counted in :func:`lmpfiber.solvers.tally.tally`."""
         slot = 1 if keep is not None and self._tokens[0] == keep else 0
-        m = sp.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
-        solver = self._solvers[slot]
         self._count += 1
         self._tokens[slot] = self._count
+        with counted_factorization():
+            solve = self._numeric(slot, data)
+        return None if solve is None else (self._count, solve)
+
+    def _numeric(self, slot: int, data: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
+        """qdldl's L D L^T of the matrix with ``data`` in solver slot ``slot``: its solver if
+        all pivots are positive (by Sylvester's law of inertia the pivot signs are the
+        eigenvalue signs), else None."""
+        m = sp.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
+        solver = self._solvers[slot]
         if solver is None:
             try:
                 solver = qdldl.Solver(m, upper=True)
@@ -100,7 +108,7 @@ class Factorizations:
         pivots = solver.factors()[1]
         if not (np.isfinite(pivots).all() and (pivots > 0.0).all()):
             return None
-        return self._count, solver.solve
+        return solver.solve
 
     def valid(self, token: int) -> bool:
         """Does a slot still hold the factorization of ``token``?"""
@@ -108,18 +116,20 @@ class Factorizations:
 
 
 class ShiftedHessian:
-    """H + s I for one Hessian H, factored by :class:`Factorizations` (the analysis of the
+    """H + s I for one Hessian H, factored by ``backend`` (:class:`Factorizations`, qdldl, or
+    :class:`~lmpfiber.solvers.supernodal.SupernodalFactorizations`; the analysis of the
     pattern is shared by all Hessians of the network). The smallest positive definite shift
     (>= the floor, the floor times 8^k) is searched once per Hessian and kept."""
 
-    def __init__(self, h: sp.spmatrix, shift_floor: float):
+    def __init__(self, h: sp.spmatrix, shift_floor: float,
+                 backend: type[Factorizations] = Factorizations):
         h = h.tocsr()
         if not h.has_canonical_format:  # sorted, each entry once (qdldl keeps one of duplicates)
             h = h.copy()
             h.sum_duplicates()
         self.matrix = h
         self.shift_floor = shift_floor
-        self._ldl = Factorizations.of(h)
+        self._ldl = backend.of(h)
         self._upper = self._ldl.upper(h.data)
         # (shift, solver, token) of the smallest positive definite and the last factorization
         self._pd: tuple[float, Callable[[np.ndarray], np.ndarray], int] | None = None

@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .factorization import ShiftedHessian
+from .factorization import Factorizations, ShiftedHessian
 
 #: Trust radius bounds of the Newton polish, in units of its initial radius.
 _RADIUS_MIN, _RADIUS_MAX = 1e-14, 10.0
@@ -28,14 +28,16 @@ _STEP_SHORT = 0.7
 _EXTRAPOLATE = 1.0
 #: Iterations over which :func:`newton_polish` measures its pace for the ``stall`` test.
 STALL_WINDOW = 50
+#: A factorization backend of :class:`ShiftedHessian` (qdldl's or CHOLMOD's).
+Backend = type[Factorizations]
 
 
 def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
                   hess: Callable[[np.ndarray], sp.spmatrix],
                   change: Callable[[np.ndarray, np.ndarray], tuple[float, float]], *,
-                  dim: int, gtol: float,
-                  maxiter: int, shift_floor: float, radius: float, order_norm: float = np.inf,
-                  stall: float | None = None) -> tuple[np.ndarray, int, int, str]:
+                  dim: int, gtol: float, maxiter: int, shift_floor: float, radius: float,
+                  order_norm: float = np.inf, stall: float | None = None,
+                  backend: Backend = Factorizations) -> tuple[np.ndarray, int, int, str]:
     """Trust-region Newton minimization to ||g|| < gtol; returns (x, iterations, evaluations,
     stop). ``order_norm``: the norm of the test, inf (the largest component) or 2.
 
@@ -47,8 +49,8 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
     out of p. The radius starts at ``radius`` and follows the ratio of actual to predicted
     energy change. Within energy round-off a step is accepted when it lowers |g|; if it does
     not and H has a negative eigenvalue (a saddle), the lowest eigenvector is followed
-    downhill instead. ``stall`` (> 0, None: off): end "stalled" by :func:`stalled`.
-    """
+    downhill instead. ``stall`` (> 0, None: off): end "stalled" by :func:`stalled`; ``backend``
+    the factorizations of H + s I (:class:`ShiftedHessian`)."""
     e0, g = fun(x)
     delta, iterations, evaluations, h, shift = radius, 0, 1, None, None
     dropped = [0.0]  # energy lowered by the first k iterations, k = 0, 1, ...
@@ -69,7 +71,7 @@ def newton_polish(x: np.ndarray, fun: Callable[[np.ndarray], tuple[float, np.nda
             return x, iterations, evaluations, "stalled"
         iterations += 1
         if h is None:
-            h = ShiftedHessian(hess(x), shift_floor)
+            h = ShiftedHessian(hess(x), shift_floor, backend)
         step, shift = trust_region_step(h, g, delta, dim, shift)
         size = float(np.linalg.norm(step))
         predicted = _model(h.matrix, g, step)
