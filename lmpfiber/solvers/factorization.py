@@ -31,6 +31,10 @@ class Factorizations:
     and thread is reused (:meth:`of`): a polish and the next share their analysis."""
 
     _cache = threading.local()
+    #: Does a polish's first shift search start from the exponent the last one found
+    #: (:meth:`ShiftedHessian.start`)? The same shift either way; off for qdldl, so that the
+    #: 2D path makes the factorizations it made before.
+    REMEMBER_START = False
 
     def __init__(self, pattern: sp.csr_matrix):
         n = pattern.shape[0]
@@ -54,6 +58,8 @@ class Factorizations:
         self._solvers: list = [None, None]
         self._tokens = [0, 0]
         self._count = 0
+        #: exponent where the next first shift search starts (``REMEMBER_START``)
+        self.start_exponent = 0
 
     @classmethod
     def of(cls, matrix: sp.csr_matrix) -> "Factorizations":
@@ -153,13 +159,33 @@ class ShiftedHessian:
     def start(self, hint: float | None) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
         """(shift, solver) with H + shift I positive definite: ``hint`` (or 2, 4, 8 times it)
         if it is so and above the smallest such shift found so far, else
-        :meth:`positive_definite`."""
+        :meth:`positive_definite`. Without a hint (a polish's first step) a backend that
+        remembers the start (``REMEMBER_START``) searches from the exponent the last first
+        step found: the first state of an attempt needs k = 3..7, later ones k = 0
+        (``docs/notes/3d-relaxation-2026-12-21.md``)."""
         if hint is not None and (self._pd is None or hint > self._pd[0]):
             for _ in range(3):  # a hint below the positive definite range: 2x, 4x, 8x
                 if (solve := self.factor(hint)) is not None:
                     return hint, solve
                 hint *= 2.0
+        if hint is None and self._pd is None and self._ldl.REMEMBER_START:
+            self._search_from(self._ldl.start_exponent)
         return self.positive_definite()
+
+    def _search_from(self, k: int) -> None:
+        """The smallest positive definite shift floor 8^k, searched from exponent ``k`` (up
+        while not positive definite, else down while it is), remembered as the next search's
+        start: the shift the search from the floor finds (definiteness grows with the shift)."""
+        first = k
+        while k < 64 and (solve := self.factor(self.shift_floor * 8.0 ** k)) is None:
+            k += 1
+        while k < 64:
+            self._pd = self.shift_floor * 8.0 ** k, solve, self._last[2]  # kept while k - 1 is
+            if k == 0 or k > first or (solve := self.factor(self.shift_floor * 8.0 ** (k - 1))
+                                       ) is None:                         # tried
+                break
+            k -= 1
+        self._ldl.start_exponent = min(k, 63)
 
     def positive_definite(self) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
         """Smallest shift_floor * 8^k (k >= 0) making H + shift I positive definite, and

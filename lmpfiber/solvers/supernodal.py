@@ -27,6 +27,7 @@ class SupernodalFactorizations(Factorizations):
     the symbolic analysis is made once per pattern and solver slot."""
 
     _cache = threading.local()
+    REMEMBER_START = True
 
     def __init__(self, pattern: sp.csr_matrix):
         super().__init__(pattern)

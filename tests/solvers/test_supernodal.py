@@ -65,6 +65,34 @@ def test_supernodal_slots_keep_the_positive_definite_factorization():
     np.testing.assert_allclose(a.positive_definite()[1](b), exact, rtol=1e-8)
 
 
+@pytest.mark.parametrize("backend", [Factorizations, SupernodalFactorizations])
+def test_first_search_starts_where_the_last_first_search_ended(backend):
+    """A polish's first shift search (no hint) with CHOLMOD starts from the exponent the last
+    first search found: the shift of the search from the floor, in 2 factorizations instead
+    of k + 1 when it stays, and from below or above when it moved; qdldl searches from the
+    floor every time."""
+    h, lowest = compressed_ring()
+    floor = 1e-9
+    scales = (1.0, 1.0, 1e-3, 1.0, 1e-6)
+    want = [ShiftedHessian(h * f, floor).positive_definite()[0] for f in scales]
+    backend.clear()
+    counts, found = [], []
+    for f in scales:
+        before = tally().factorizations
+        found.append(ShiftedHessian(h * f, floor, backend).start(None)[0])
+        counts.append(tally().factorizations - before)
+    assert found == want and len(set(want)) == 3
+    k = [round(np.log(w / floor) / np.log(8.0)) for w in want]
+    assert k[0] >= 5 and counts[0] == k[0] + 1
+    if backend.REMEMBER_START:
+        def down(a, b):  # a, a - 1, .., b positive definite, then b - 1 (if b > 0) not
+            return a - b + 1 + (b > 0)
+        assert counts[1:] == [down(k[0], k[1]), down(k[1], k[2]), k[3] - k[2] + 1,
+                              down(k[3], k[4])]
+    else:
+        assert counts == [j + 1 for j in k]
+
+
 def test_polish_bonds_backends_agree_and_auto_follows_the_dimension():
     """polish_bonds relaxes a prestressed 3D network to the same minimum with either backend;
     'auto' is CHOLMOD in 3D and qdldl in 2D; the tally counts attempts and factorizations;
