@@ -14,7 +14,7 @@ from lmpfiber.io import read_data
 
 DATA = Path(__file__).parents[1] / "data"
 #: gamma_c(+) and K_c of ``lmpfiber critical`` (paper preset) with qdldl, commit f04f65a
-QDLDL = {1: (0.6149367523193360, None), 2: (None, None),
+QDLDL = {1: (0.6149367475509644, 0.00594390227668259), 2: (None, None),
          3: (0.6592969465255737, 0.015895426913880652)}
 
 
