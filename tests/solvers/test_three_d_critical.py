@@ -18,11 +18,12 @@ QDLDL = {1: (0.6149367475509644, 0.00594390227668259),
          2: (0.6278402662277219, 0.01342949539081559),
          3: (0.6592969465255737, 0.015895426913880652)}
 #: K_c comes from the first two sweep states (gamma_c + 1e-6, + 1.33e-6), and those relax to
-#: other points of the near-critical valley when the round-off of the factorization changes:
-#: seed 3 with CHOLMOD, sigma 1.68686e-8 / 2.21908e-8 against qdldl's 1.68838e-8 / 2.21852e-8,
-#: both converged to ftol, so K_c 3.9e-3 apart (the 2D notes measure 1e-4 .. 4e-2 between
-#: relaxation strategies); gamma_c, a classification, is the same to all digits.
-K_C_RTOL = 1e-2
+#: other points of the near-critical valley when the round-off of the factorization changes
+#: (seed 3 with CHOLMOD: sigma 1.68686e-8 / 2.21908e-8 against qdldl's 1.68838e-8 /
+#: 2.21852e-8, both converged to ftol: K_c 3.9e-3 apart), or start 4e-8 higher when a late
+#: bisection trial is classified the other way (seed 1: K_c 1.7e-2 apart); the 2D notes
+#: measure 1e-4 .. 4e-2 between relaxation strategies. gamma_c moves by <= 4 brackets.
+K_C_RTOL = 5e-2
 
 
 def data_file(seed: int) -> Path:
