@@ -14,6 +14,7 @@ import qdldl
 import scipy.sparse as sp
 
 from ..errors import ConvergenceError
+from .tally import counted_factorization
 
 
 class Factorizations:
@@ -30,6 +31,10 @@ class Factorizations:
     and thread is reused (:meth:`of`): a polish and the next share their analysis."""
 
     _cache = threading.local()
+    #: Does a polish's first shift search start from the exponent the last one found
+    #: (:meth:`ShiftedHessian.start`)? The same shift either way; off for qdldl, so that the
+    #: 2D path makes the factorizations it made before.
+    REMEMBER_START = False
 
     def __init__(self, pattern: sp.csr_matrix):
         n = pattern.shape[0]
@@ -53,13 +58,15 @@ class Factorizations:
         self._solvers: list = [None, None]
         self._tokens = [0, 0]
         self._count = 0
+        #: exponent where the next first shift search starts (``REMEMBER_START``)
+        self.start_exponent = 0
 
     @classmethod
     def of(cls, matrix: sp.csr_matrix) -> "Factorizations":
         """The factorizations of canonical CSR ``matrix``'s pattern in this thread (a new
         instance when the pattern is not the last one seen)."""
         last = getattr(cls._cache, "last", None)
-        if (last is None or last.shape != matrix.shape
+        if (type(last) is not cls or last.shape != matrix.shape
                 or not all(np.array_equal(a, b)
                            for a, b in zip(last._csr, (matrix.indptr, matrix.indices)))):
             last = cls._cache.last = cls(matrix)
@@ -76,15 +83,22 @@ class Factorizations:
 
     def factor(self, data: np.ndarray, keep: int | None
                ) -> tuple[int, Callable[[np.ndarray], np.ndarray]] | None:
-        """(token, solver b -> M^-1 b) of the matrix M with ``data`` on this pattern if M is
-        positive definite (all pivots of L D L^T positive: by Sylvester's law of inertia the
-        pivot signs are the eigenvalue signs), else None. The slot of token ``keep`` is left
-        as it is."""
+        """(token, solver b -> M^-1 b) of the matrix M with upper-CSC ``data`` on this
+        pattern if M is positive definite, else None. The slot of token ``keep`` is left as
+        it is. Each call is counted in :func:`lmpfiber.solvers.tally.tally`."""
         slot = 1 if keep is not None and self._tokens[0] == keep else 0
-        m = sp.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
-        solver = self._solvers[slot]
         self._count += 1
         self._tokens[slot] = self._count
+        with counted_factorization():
+            solve = self._numeric(slot, data)
+        return None if solve is None else (self._count, solve)
+
+    def _numeric(self, slot: int, data: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
+        """qdldl's L D L^T of the matrix with ``data`` in solver slot ``slot``: its solver if
+        all pivots are positive (by Sylvester's law of inertia the pivot signs are the
+        eigenvalue signs), else None."""
+        m = sp.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
+        solver = self._solvers[slot]
         if solver is None:
             try:
                 solver = qdldl.Solver(m, upper=True)
@@ -100,7 +114,7 @@ class Factorizations:
         pivots = solver.factors()[1]
         if not (np.isfinite(pivots).all() and (pivots > 0.0).all()):
             return None
-        return self._count, solver.solve
+        return solver.solve
 
     def valid(self, token: int) -> bool:
         """Does a slot still hold the factorization of ``token``?"""
@@ -108,18 +122,20 @@ class Factorizations:
 
 
 class ShiftedHessian:
-    """H + s I for one Hessian H, factored by :class:`Factorizations` (the analysis of the
+    """H + s I for one Hessian H, factored by ``backend`` (:class:`Factorizations`, qdldl, or
+    :class:`~lmpfiber.solvers.supernodal.SupernodalFactorizations`; the analysis of the
     pattern is shared by all Hessians of the network). The smallest positive definite shift
     (>= the floor, the floor times 8^k) is searched once per Hessian and kept."""
 
-    def __init__(self, h: sp.spmatrix, shift_floor: float):
+    def __init__(self, h: sp.spmatrix, shift_floor: float,
+                 backend: type[Factorizations] = Factorizations):
         h = h.tocsr()
         if not h.has_canonical_format:  # sorted, each entry once (qdldl keeps one of duplicates)
             h = h.copy()
             h.sum_duplicates()
         self.matrix = h
         self.shift_floor = shift_floor
-        self._ldl = Factorizations.of(h)
+        self._ldl = backend.of(h)
         self._upper = self._ldl.upper(h.data)
         # (shift, solver, token) of the smallest positive definite and the last factorization
         self._pd: tuple[float, Callable[[np.ndarray], np.ndarray], int] | None = None
@@ -143,13 +159,33 @@ class ShiftedHessian:
     def start(self, hint: float | None) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
         """(shift, solver) with H + shift I positive definite: ``hint`` (or 2, 4, 8 times it)
         if it is so and above the smallest such shift found so far, else
-        :meth:`positive_definite`."""
+        :meth:`positive_definite`. Without a hint (a polish's first step) a backend that
+        remembers the start (``REMEMBER_START``) searches from the exponent the last first
+        step found: the first state of an attempt needs k = 3..7, later ones k = 0
+        (``docs/notes/3d-relaxation-2026-12-21.md``)."""
         if hint is not None and (self._pd is None or hint > self._pd[0]):
             for _ in range(3):  # a hint below the positive definite range: 2x, 4x, 8x
                 if (solve := self.factor(hint)) is not None:
                     return hint, solve
                 hint *= 2.0
+        if hint is None and self._pd is None and self._ldl.REMEMBER_START:
+            self._search_from(self._ldl.start_exponent)
         return self.positive_definite()
+
+    def _search_from(self, k: int) -> None:
+        """The smallest positive definite shift floor 8^k, searched from exponent ``k`` (up
+        while not positive definite, else down while it is), remembered as the next search's
+        start: the shift the search from the floor finds (definiteness grows with the shift)."""
+        first = k
+        while k < 64 and (solve := self.factor(self.shift_floor * 8.0 ** k)) is None:
+            k += 1
+        while k < 64:
+            self._pd = self.shift_floor * 8.0 ** k, solve, self._last[2]  # kept while k - 1 is
+            if k == 0 or k > first or (solve := self.factor(self.shift_floor * 8.0 ** (k - 1))
+                                       ) is None:                         # tried
+                break
+            k -= 1
+        self._ldl.start_exponent = min(k, 63)
 
     def positive_definite(self) -> tuple[float, Callable[[np.ndarray], np.ndarray]]:
         """Smallest shift_floor * 8^k (k >= 0) making H + shift I positive definite, and
