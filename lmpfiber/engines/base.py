@@ -8,16 +8,19 @@ and relaxes it. Everything built on top (sweeps, bisection) talks to engines onl
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
 
-from ..errors import check_range
+from ..errors import NonFiniteError, check_range
+from ..io.data_codec import data_class
 from ..physics.conventions import VOIGT
 from ..physics.network import Box, Network
 
 
+@data_class
 @dataclass(frozen=True)
 class StepResult:
     """State after one relaxation at strain ``gamma``.
@@ -29,6 +32,9 @@ class StepResult:
     fnorm       2-norm of the final global force vector; ``fmax`` its largest component
     stop        the minimizer's stop criterion, as reported by it
     converged   True when the force tolerance (or the energy tolerance, if set) was met
+
+    A NaN or infinite energy, stress or force norm is a
+    :class:`~lmpfiber.errors.NonFiniteError` carrying gamma: no such state reaches a table.
     """
 
     gamma: float
@@ -40,6 +46,15 @@ class StepResult:
     fmax: float
     stop: str
     converged: bool
+
+    def __post_init__(self):
+        values = (self.energy, *self.stress, self.fnorm, self.fmax)
+        if not all(math.isfinite(v) for v in values):
+            raise NonFiniteError(
+                f"relaxation gave a non-finite state: energy {self.energy!r}, stress "
+                f"{tuple(self.stress)!r}, force 2-norm {self.fnorm!r} after {self.iterations} "
+                f"iterations (stop '{self.stop}'); the network blew up or holds NaN positions",
+                gamma=self.gamma, step=self)
 
     def sigma(self, component: str) -> float:
         """One stress component by name, e.g. ``"xy"``."""

@@ -20,13 +20,18 @@ import numpy as np
 import pandas as pd
 
 from ..engines.base import ShearEngine, StepResult
-from ..errors import ConvergenceError, ParameterError
+from ..errors import ConvergenceError, ParameterError, SettingsMismatchError, check_type
+from ..models.percolation import check_shear_spanning
 from ..observables import RelaxedState, bond_tensions, observe
 from ..physics.conventions import force_floor, shear_component
 from ..provenance import code_digest
 from ..records.journal import UNRECORDED, Journal
 from ..solvers.settle import settle
 from .config import Protocol
+
+#: What the runner uses of an engine (:class:`~lmpfiber.engines.base.ShearEngine`).
+ENGINE_API = ("network", "mu", "gamma", "box", "relax", "step_to", "positions", "save_state",
+              "restore_state")
 
 
 class Runner:
@@ -35,8 +40,15 @@ class Runner:
 
     def __init__(self, engine: ShearEngine, protocol: Protocol,
                  on_step: Callable[[dict], None] | None, journal: Journal | None = None):
+        missing = [a for a in ENGINE_API if not hasattr(engine, a)]
+        if missing:
+            raise ParameterError("engine", f"must be a shear engine (LammpsShear or "
+                                 f"ReferenceShear), got {type(engine).__name__} without "
+                                 f"{', '.join(missing)}", value=engine)
+        check_shear_spanning(engine.network)
         self.engine = engine
-        self.p = protocol
+        self.p = check_type("protocol", protocol, Protocol, " (lmpfiber.protocol.Protocol, "
+                                                            "e.g. preset('paper').protocol)")
         self.on_step = on_step
         self.journal = journal
         self.network = engine.network
@@ -136,7 +148,8 @@ class Runner:
         if self.journal is not None:
             self.journal.append({"failure": failure})
         self.failures.append(failure)
-        raise ConvergenceError(failure["error"])
+        raise ConvergenceError(failure["error"], gamma=step.gamma, step=step,
+                               minimizer=getattr(self.engine, "minimizer", None))
 
     def _record(self, row: dict) -> None:
         self.rows.append(row)
@@ -152,12 +165,13 @@ class Runner:
         row = {**row, "cpu_seconds": row.get("cpu_seconds", float("nan"))}  # older journals
         if (row["phase"], row["direction"]) != (phase, direction) or (
                 gamma is not None and not np.isclose(row["gamma"], gamma, rtol=1e-12, atol=0)):
-            raise ParameterError("journal", f"{self.journal.path}: after {len(self.rows)} "
+            raise SettingsMismatchError("journal", f"{self.journal.path}: after {len(self.rows)} "
                                  f"states it holds {row['phase']} at gamma = {row['gamma']!r}, "
                                  f"this run asks for {phase} at gamma = {gamma!r}")
         if "failure" in entry:
             self.failures.append(row)
-            raise ConvergenceError(row["error"])
+            raise ConvergenceError(row["error"], gamma=row["gamma"],
+                                   minimizer=getattr(self.engine, "minimizer", None))
         self.engine.restore_state(entry["state"])
         self.forces = entry["forces"]
         row["code"] = entry.get("code", UNRECORDED)

@@ -21,8 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from ...physics.conventions import MU, force_floor, stress_from_pressure, strain_from_tilt
-from ...errors import LammpsError, ParameterError, check_range
+from ...errors import (LammpsError, LostAtomsError, ParameterError, SimulationError,
+                       check_range, check_type)
 from ...io import write_data
+from ...io.data_codec import data_class
 from ...io.trajectory_files import TrajectoryFiles
 from ...physics.network import Box, Network
 from ...solvers.polish import polish_bonds
@@ -39,6 +41,7 @@ _LOG_PATTERNS = {
 }
 
 
+@data_class
 @dataclass(frozen=True)
 class LammpsState:
     """Snapshot for :meth:`LammpsShear.restore_state`: strain, LAMMPS tilt, positions."""
@@ -79,14 +82,19 @@ class LammpsShear:
     def __init__(self, network: Network, *, minimizer: Minimizer = Minimizer(), mu: float = MU,
                  kappa: float = 0.0, comm_cutoff: float | None = None,
                  cmdargs: list[str] | None = None, dump: str | os.PathLike | None = None):
-        self.network = network
-        self.minimizer = minimizer
-        self.mu = mu
-        self.kappa = kappa
+        self._handle = None  # the LAMMPS instance; None once closed
+        self._tmp = None
+        self.network = check_type("network", network, Network, " (read a data file with "
+                                  "lmpfiber.io.read_data, or generate one)")
+        self.minimizer = check_type("minimizer", minimizer, Minimizer)
+        self.mu = check_range("mu", mu, 0.0, lo_open=True)
+        self.kappa = check_range("kappa", kappa, 0.0)
         if minimizer.polish == "newton" and kappa > 0:
             raise ParameterError("polish", "'newton' polishes central-force networks only "
                                  "(its Hessian has no LAMMPS cosine-series bending); use "
                                  "kappa = 0 or another polish")
+        if network.n_bonds == 0:
+            raise ParameterError("network", "has no bonds: there is nothing to shear")
         self._tmp = Path(tempfile.mkdtemp(prefix="lmpfiber-"))
         self._log = self._tmp / "log.lammps"
         self._log_offset = 0
@@ -104,17 +112,21 @@ class LammpsShear:
         self.comm_cutoff = check_range(
             "comm_cutoff", 2.5 * float(l0.max()) if comm_cutoff is None else float(comm_cutoff),
             float(l0.max()), lo_open=True)
-        self._lmp = new_instance(["-log", str(self._log)] + list(cmdargs or []))
-        self._set(templates=template_dir(), data=data, dim=network.dim, bending=int(kappa > 0),
-                  comm_cutoff=self.comm_cutoff,
-                  dt=minimizer.timestep(float(l0.min()), mu), line=minimizer.line,
-                  etol=minimizer.etol, ftol=self.ftol, maxiter=minimizer.maxiter,
-                  maxeval=minimizer.maxeval, min_style=minimizer.style, gamma=0.0)
-        self._run("setup")
-        self._tilt0 = float(self._lmp.extract_variable("tilt0"))
-        self._stale = False  # forces and thermo of another state (after restore_state)
-        self.trajectory = None if dump is None else self._start_trajectory(dump)
-        self.frames = 0
+        self._handle = new_instance(["-log", str(self._log)] + list(cmdargs or []))
+        try:
+            self._set(templates=template_dir(), data=data, dim=network.dim,
+                      bending=int(kappa > 0), comm_cutoff=self.comm_cutoff,
+                      dt=minimizer.timestep(float(l0.min()), mu), line=minimizer.line,
+                      etol=minimizer.etol, ftol=self.ftol, maxiter=minimizer.maxiter,
+                      maxeval=minimizer.maxeval, min_style=minimizer.style, gamma=0.0)
+            self._run("setup")
+            self._tilt0 = float(self._lmp.extract_variable("tilt0"))
+            self._stale = False  # forces and thermo of another state (after restore_state)
+            self.trajectory = None if dump is None else self._start_trajectory(dump)
+            self.frames = 0
+        except BaseException:
+            self.close()
+            raise
 
     def _start_trajectory(self, dump: str | os.PathLike) -> TrajectoryFiles:
         """The trajectory's files: the data file written, the dumps prepared (deck ``dump``)."""
@@ -126,11 +138,22 @@ class LammpsShear:
         return files
 
     # -- LAMMPS plumbing ---------------------------------------------------------------------
+    @property
+    def _lmp(self):
+        """The LAMMPS instance; a :class:`ParameterError` once the engine is closed."""
+        if self._handle is None:
+            raise ParameterError("engine", "this LammpsShear is closed (by close() or the end "
+                                           "of its with block); create a new one")
+        return self._handle
+
     def _set(self, **variables) -> None:
         set_variables(self._lmp, **variables)
 
     def _run(self, name: str) -> None:
-        run_deck(self._lmp, name)
+        try:
+            run_deck(self._lmp, name)
+        except SimulationError as exc:
+            raise exc.at(gamma=self._gamma, minimizer=self.minimizer)
 
     def _minimize_summary(self) -> dict:
         self._lmp.flush_buffers()
@@ -158,17 +181,27 @@ class LammpsShear:
         finally:
             if ftol != self.ftol:
                 self._set(ftol=self.ftol)
-        longest = float(self.network.bond_lengths(self.positions(), self.box).max())
+        box = self.box
+        longest = float(self.network.bond_lengths(self.positions(), box).max())
         if longest >= self.comm_cutoff:
-            raise LammpsError(f"a bond stretched to {longest:.6g}, beyond comm_cutoff = "
-                              f"{self.comm_cutoff:.6g}: LAMMPS may have lost it; raise comm_cutoff")
+            raise LostAtomsError(f"a bond stretched to {longest:.6g}, beyond comm_cutoff = "
+                                 f"{self.comm_cutoff:.6g}: LAMMPS may have lost it; raise "
+                                 "comm_cutoff", gamma=self._gamma, minimizer=m)
+        if longest >= 0.5 * box.min_width:
+            raise SimulationError(f"a bond stretched to {longest:.6g}, half the box width "
+                                  f"{box.min_width:.6g} or more: its periodic image is "
+                                  "ambiguous (minimum-image convention); use a larger network",
+                                  gamma=self._gamma, minimizer=m)
         self._stale = False
         lmp = lammps_module()
         p = np.array(self._lmp.numpy.extract_compute("lmpf_p", lmp.LMP_STYLE_GLOBAL,
                                                      lmp.LMP_TYPE_VECTOR), dtype=float)
-        return StepResult(gamma=self._gamma, energy=self._energy(),
-                          stress=tuple(float(v) for v in stress_from_pressure(p)),
-                          converged=self._converged(info, ftol), **info)
+        try:
+            return StepResult(gamma=self._gamma, energy=self._energy(),
+                              stress=tuple(float(v) for v in stress_from_pressure(p)),
+                              converged=self._converged(info, ftol), **info)
+        except SimulationError as exc:
+            raise exc.at(minimizer=m)
 
     def _continue(self, info: dict, style: str) -> dict:
         """Relax again with ``style`` from where the last run stopped; summary of both."""
@@ -279,11 +312,13 @@ class LammpsShear:
         return self.frames - 1
 
     def close(self) -> None:
-        if getattr(self, "_lmp", None) is not None:
-            self._lmp.close()
-            self._lmp = None
+        """Close the LAMMPS instance and remove the engine's temporary folder (idempotent)."""
+        if getattr(self, "_handle", None) is not None:
+            self._handle.close()
+            self._handle = None
         if getattr(self, "_tmp", None) is not None:
             shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
 
     def __enter__(self) -> "LammpsShear":
         return self

@@ -17,7 +17,8 @@ import numpy as np
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
-from ...errors import check_integer, check_range
+from ...errors import check_integer, check_range, check_type
+from ...io.data_codec import data_class
 from ...physics.bending import bending_triplets
 from ...physics.conventions import MU, SHEAR_TILT
 from ...physics.energy import ROUND_OFF_ALLOWANCE, bond_objective, stress
@@ -32,6 +33,7 @@ from .minimize import damped_newton, lbfgs
 _DAMPING_FLOOR = 1e-12
 
 
+@data_class
 @dataclass(frozen=True)
 class ReferenceState:
     """Snapshot of a :class:`ReferenceShear`: node positions and true (unwrapped) strain."""
@@ -54,7 +56,7 @@ class ReferenceShear:
 
     def __init__(self, network: Network, *, mu: float = MU, kappa: float = 0.0,
                  gtol: float = 1e-12, maxiter: int = 100_000, newton_maxiter: int = 500):
-        self.network = network
+        self.network = check_type("network", network, Network)
         self.mu = check_range("mu", float(mu), 0.0, lo_open=True)
         self.kappa = check_range("kappa", float(kappa), 0.0)
         if self.kappa > 0:
