@@ -4,7 +4,6 @@ solvable chain, and gamma_c of LAMMPS against the scipy reference through the sa
 from __future__ import annotations
 
 import dataclasses
-import pickle
 import warnings
 
 import numpy as np
@@ -14,11 +13,12 @@ import pytest
 from lmpfiber.engines.base import StepResult
 from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.engines.reference import ReferenceShear
-from lmpfiber.errors import ConvergenceError, MixedCodeWarning, ParameterError
+from lmpfiber.errors import ConvergenceError, DataFileError, MixedCodeWarning, ParameterError
 from lmpfiber.models import triangular
 from lmpfiber.physics.conventions import force_floor
 from lmpfiber.physics.network import Box, Network
 from lmpfiber.physics.shear import differential_modulus, strained_box
+from lmpfiber.records import read_journal, write_journal
 from lmpfiber.protocol import (
     Protocol,
     critical_modulus,
@@ -548,22 +548,14 @@ def test_journal_from_before_code_and_cpu_records_resumes(small, tmp_path):
     path = tmp_path / "run.journal"
     with pytest.raises(_Killed):
         run_sample(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(9))
-    with open(path, "rb") as f:
-        header, entries = pickle.load(f), []
-        while True:
-            try:
-                entries.append(pickle.load(f))
-            except EOFError:
-                break
-    with open(path, "wb") as f:
-        pickle.dump(header, f)
-        for e in entries:
-            e.pop("code")
-            for row in (e.get("row"), e.get("failure")):
-                if row is not None:
-                    row.pop("code", None)
-                    row.pop("cpu_seconds")
-            pickle.dump(e, f)
+    header, entries = read_journal(path)
+    for e in entries:
+        e.pop("code")
+        for row in (e.get("row"), e.get("failure")):
+            if row is not None:
+                row.pop("code", None)
+                row.pop("cpu_seconds")
+    write_journal(path, header, entries)
     with pytest.warns(MixedCodeWarning, match="relaxed by code unrecorded"):
         resumed = run_sample(Analytic(small, 0.05, 0.1), p, journal=path)
     assert (resumed.table["code"].iloc[:9] == "unrecorded").all()
@@ -600,7 +592,7 @@ def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):
         critical_strain(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(8))
     size = path.stat().st_size
     with open(path, "ab") as f:  # a kill while writing the next entry
-        f.write(b"\x80\x05\x95torn")
+        f.write(b"LMPJ\x05\x95torn")
     eng = Analytic(small, 0.05, 0.1)
     r = critical_strain(eng, p, journal=path)
     assert r == dataclasses.replace(critical_strain(Analytic(small, 0.05, 0.1), p),
@@ -612,7 +604,7 @@ def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):
             critical_strain(Analytic(small, 0.05, 0.1), other["protocol"],
                             direction=other.get("direction", 1), journal=path)
     (tmp_path / "empty").write_bytes(b"")
-    with pytest.raises(ParameterError, match="^journal: .*not a journal"):
+    with pytest.raises(DataFileError, match="empty: empty file, not an lmpfiber journal"):
         critical_strain(Analytic(small, 0.05, 0.1), p, journal=tmp_path / "empty")
 
 
@@ -623,13 +615,9 @@ def test_journal_of_an_older_protocol_resumes(small, tmp_path):
     path = tmp_path / "run.journal"
     with pytest.raises(_Killed):
         critical_strain(Analytic(small, 0.05, 0.1), p, journal=path, on_step=_kill_after(8))
-    with open(path, "rb") as f:
-        header = pickle.load(f)
-        rest = f.read()
+    header, entries = read_journal(path)
     del header["protocol"]["search"]  # as written before the field existed
-    with open(path, "wb") as f:
-        pickle.dump(header, f)
-        f.write(rest)
+    write_journal(path, header, entries)
     with pytest.raises(ParameterError, match="^journal: .*belongs to another run"):
         critical_strain(Analytic(small, 0.05, 0.1), dataclasses.replace(p, search="interpolated"),
                         journal=path)
@@ -658,14 +646,7 @@ def test_journal_resume_with_lammps_is_exact(tmp_path):
 
 def _entries(path) -> int:
     """Entries of a journal file (after its header)."""
-    n = -1
-    with open(path, "rb") as f:
-        try:
-            while True:
-                pickle.load(f)
-                n += 1
-        except EOFError:
-            return n
+    return len(read_journal(path)[1])
 
 
 def test_bending_journal_resumes_both_engines_exactly(diluted8, tmp_path):
