@@ -203,6 +203,8 @@ def plot(cache: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
+
+    from lmpfiber.analysis.style import write_figure
     fig, axes = plt.subplots(1, 3, figsize=(13, 5.2), constrained_layout=True)
     keys = sorted(cache, key=lambda k: _order((k, {})))
     markers = dict(zip(keys, "os^dvP*Xh"))
@@ -233,7 +235,7 @@ def plot(cache: dict, path: Path) -> None:
                  "(else newton); "
                  "error 0 drawn at 1e-16; "
                  "points along a curve: ftol ladder")
-    fig.savefig(path, dpi=150)
+    write_figure(fig, path, dpi=150)
 
 
 def main() -> None:
@@ -285,7 +287,7 @@ def main() -> None:
             "delete cache entries to redo them. "
             "Wall and CPU (process) times on a shared "
             "2-core machine (noisy): compare evaluations too.\n\n" + table(cache) + "\n")
-    (RESULTS / "accuracy_vs_cost.md").write_text(text)
+    write_text_atomic(RESULTS / "accuracy_vs_cost.md", text)
     plot(cache, RESULTS / "accuracy_vs_cost.png")
     print(text)
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lmpfiber.io.atomic import write_text_atomic
 from lmpfiber.models import triangular
 from lmpfiber.engines.lammps import LammpsShear
 from lmpfiber.protocol.quasistatic import strain_grid, sweep
@@ -41,8 +42,7 @@ def main() -> None:
         print(lines[-1], flush=True)
     text = "\n".join(lines) + "\n"
     out = Path(__file__).parent / "results" / "bending_extremes.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text)
+    write_text_atomic(out, text)
     print(text)
 
 

@@ -16,6 +16,7 @@ import platform
 import time
 from pathlib import Path
 
+from lmpfiber.io.atomic import write_text_atomic
 from lmpfiber.models import mikado, triangular, voronoi
 from lmpfiber.models.packing import jam
 
@@ -54,8 +55,7 @@ def main() -> None:
                          f"| {net.z:.4f} | {net.rest_lengths.min():.2e} | "
                          f"{net.rest_lengths.mean():.3f} | {phi:.5f} |")
             print(lines[-1], flush=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text("\n".join(lines) + "\n")
+    write_text_atomic(args.out, "\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":

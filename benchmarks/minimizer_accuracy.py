@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lmpfiber.io.atomic import write_text_atomic
 from lmpfiber.models import triangular
 from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.protocol.quasistatic import strain_grid, sweep
@@ -77,8 +78,7 @@ def main() -> None:
                      f"{first_rigid(table):.2f} | {err:.1e} |")
         print(lines[-1], flush=True)
     text = "\n".join(lines) + "\n"
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
+    write_text_atomic(args.out, text)
     print(text)
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..observables.forces import PSI_REL_TOL, participation
 from .snapshot import draw_network
+from .style import write_figure
 from .trajectory import FrameState
 
 TENSION_CMAP = "YlOrRd"
@@ -64,15 +65,16 @@ def force_chain_figure(state: FrameState, path: str | os.PathLike, *,
                        plane: tuple[int, int] | None = None,
                        slab: tuple[float, float] | None = None, size: float = 6.0,
                        dpi: int = 200) -> None:
-    """Write the force-chain picture of ``state`` to ``path`` (PNG), psi and max |f| in the
-    corner (options as :func:`draw_force_chains`; ``size`` the figure side in inches)."""
+    """Write the force-chain picture of ``state`` to ``path`` (format of its suffix), psi and
+    max |f| in the corner (options as :func:`draw_force_chains`; ``size`` the figure side in
+    inches)."""
     fig, ax = plt.subplots(figsize=(size, size))
     try:
         draw_force_chains(ax, state, rel_tol=rel_tol, plane=plane, slab=slab)
         corner(ax, force_label(state.tensions, rel_tol))
         ax.set_title(title if title is not None else f"frame {state.index}: "
                      rf"$\gamma$ = {state.gamma:.6g}", fontsize=9)
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+        write_figure(fig, path, dpi=dpi, bbox_inches="tight")
     finally:
         plt.close(fig)
 

@@ -18,6 +18,7 @@ import pandas as pd
 from matplotlib import animation
 
 from ..errors import ParameterError
+from ..io.atomic import atomic_path
 from .force_chains import corner, draw_force_chains, force_label
 from .trajectory import FrameState
 
@@ -74,7 +75,8 @@ def shear_movie(states: list[FrameState], info: pd.DataFrame, path: str | os.Pat
 
     try:
         anim = animation.FuncAnimation(fig, draw, frames=len(states), blit=False)
-        anim.save(out, writer=writer, fps=fps, dpi=dpi)
+        with atomic_path(out) as tmp:  # the temporary file keeps the suffix of the format
+            anim.save(tmp, writer=writer, fps=fps, dpi=dpi)
     finally:
         plt.close(fig)
     return out

@@ -23,6 +23,7 @@ from ..errors import ParameterError
 from ..observables.nonaffinity import differential_nonaffinity, nonaffine_displacements
 from .force_chains import corner
 from .snapshot import draw_network
+from .style import write_figure
 from .trajectory import FrameState
 
 #: Longest arrow drawn, in mean rest lengths.
@@ -110,7 +111,7 @@ def nonaffine_figure(fields: list[NonaffineField], path: str | os.PathLike, *,
                      slab: tuple[float, float] | None = None, size: float = 4.5,
                      dpi: int = 200) -> None:
     """Panels of nonaffine fields side by side (Fig. A5: below, at and above gamma_c), each
-    with its strains, step and dGamma in the corner; one PNG."""
+    with its strains, step and dGamma in the corner; one figure (format of the suffix)."""
     if not fields:
         raise ParameterError("fields", "needs at least one nonaffine field")
     labels = labels or [""] * len(fields)
@@ -126,6 +127,6 @@ def nonaffine_figure(fields: list[NonaffineField], path: str | os.PathLike, *,
                        rf"$\delta\Gamma$ = {field.dGamma:.3g}" "\n" f"arrows x {scale:.3g}{note}")
             ax.set_title(label or f"frames {field.start.index} -> {field.end.index}",
                          fontsize=9)
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+        write_figure(fig, path, dpi=dpi, bbox_inches="tight")
     finally:
         plt.close(fig)

@@ -1,4 +1,4 @@
-"""Figures of sample records (matplotlib, Agg backend, PNG).
+"""Figures of sample records (matplotlib, Agg backend; the format of the file's suffix).
 
 :func:`plot_record`, one sample. Left panel (paper Fig. 2): E, |sigma| and K of the sweep
 versus Dgamma = gamma - gamma_c on log axes, solid for positive and dashed for negative shear.
@@ -23,12 +23,13 @@ import matplotlib.pyplot as plt  # noqa: E402  (backend first)
 from ..physics.conventions import shear_component  # noqa: E402
 from ..errors import ParameterError  # noqa: E402
 from ..records import Record  # noqa: E402
+from .style import write_figure  # noqa: E402
 
 _STYLE = {1: ("-", "positive"), -1: ("--", "negative")}
 
 
 def plot_record(record: Record, path: str | os.PathLike, *, dpi: int = 120) -> None:
-    """Write the two-panel figure of ``record`` to ``path`` (PNG)."""
+    """Write the two-panel figure of ``record`` to ``path`` (format of its suffix)."""
     table = record.table
     comp = shear_component(int(record.metadata["network"]["dim"]))
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4.2))
@@ -52,15 +53,16 @@ def plot_record(record: Record, path: str | os.PathLike, *, dpi: int = 120) -> N
     right.set(xlabel=r"$|\gamma|$", ylabel=r"participation ratio $\psi$", ylim=(-0.02, 1.02))
     right.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi, format="png")
+    write_figure(fig, path, dpi=dpi)
     plt.close(fig)
 
 
 def plot_bending(records: Sequence[Record], path: str | os.PathLike, *, dpi: int = 120) -> None:
     """Write K (mu/l0 units) versus |gamma - gamma_c| of sample records of one network to
-    ``path`` (PNG): bending records (:func:`lmpfiber.protocol.run_bending_sample`) in both
-    panels, central-force records (their sweep) above gamma_c; solid positive, dashed
-    negative shear. Non-positive K (mechanical instabilities) is left off the log axes."""
+    ``path`` (format of its suffix): bending records
+    (:func:`lmpfiber.protocol.run_bending_sample`) in both panels, central-force records
+    (their sweep) above gamma_c; solid positive, dashed negative shear. Non-positive K
+    (mechanical instabilities) is left off the log axes."""
     networks = [r.metadata["network"] for r in records]
     if any(n != networks[0] for n in networks[1:]):
         raise ParameterError("records", "must all be of one network (model, W, z, seed ...)")
@@ -91,5 +93,5 @@ def plot_bending(records: Sequence[Record], path: str | os.PathLike, *, dpi: int
     fig.suptitle(f"{net['model']} W = {net['W']}, z = {z:.3g}, seed {net['seed']}; "
                  r"$\gamma_c$ of central forces", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi, format="png")
+    write_figure(fig, path, dpi=dpi)
     plt.close(fig)

@@ -1,4 +1,5 @@
-"""Pictures of networks (matplotlib, Agg backend, PNG): snapshots and bond-length distributions.
+"""Pictures of networks (matplotlib, Agg backend; the format of the suffix): snapshots and
+bond-length distributions.
 
 Bonds are drawn through the periodic box (paper Fig. A1): each bond starts at its first node
 wrapped into the primary cell and runs along its minimum-image vector; where it leaves the
@@ -21,6 +22,7 @@ import numpy as np  # noqa: E402
 
 from ..errors import ParameterError  # noqa: E402
 from ..physics.network import Box, Network  # noqa: E402
+from .style import write_figure  # noqa: E402
 
 
 def periodic_segments(network: Network, positions: np.ndarray | None = None,
@@ -157,7 +159,7 @@ def snapshot(network: Network, path: str | os.PathLike, *, positions: np.ndarray
              box: Box | None = None, values: np.ndarray | None = None,
              widths: np.ndarray | float = 0.6, cmap: str = "viridis", label: str | None = None,
              title: str | None = None, size: float = 6.0, dpi: int = 200) -> None:
-    """Write a PNG picture of the network to ``path`` (options as in :func:`draw_network`;
+    """Write a picture of the network to ``path`` (options as in :func:`draw_network`;
     ``label`` names the colour bar of ``values``, ``size`` is the figure side in inches)."""
     fig = plt.figure(figsize=(size, size))
     ax = fig.add_subplot(projection="3d" if network.dim == 3 else None)
@@ -167,7 +169,7 @@ def snapshot(network: Network, path: str | os.PathLike, *, positions: np.ndarray
         if values is not None:
             fig.colorbar(lines, ax=ax, shrink=0.8, label=label)
         ax.set_title(title if title is not None else repr(network), fontsize=9)
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+        write_figure(fig, path, dpi=dpi, bbox_inches="tight")
     finally:
         plt.close(fig)
 
@@ -175,7 +177,7 @@ def snapshot(network: Network, path: str | os.PathLike, *, positions: np.ndarray
 def bond_length_distribution(networks: Mapping[str, Network | Sequence[Network]],
                              path: str | os.PathLike, *, bins: int = 40, dpi: int = 150) -> None:
     """Histogram (probability density, log scale) of l0 / <l0> for each named network (or
-    pooled list of networks), one PNG (paper Fig. A2: the exponential-like tails of the Mikado
+    pooled list of networks), one figure (paper Fig. A2: the exponential-like tails of the Mikado
     and Voronoi bond-length distributions)."""
     fig, ax = plt.subplots(figsize=(5, 4))
     try:
@@ -188,6 +190,6 @@ def bond_length_distribution(networks: Mapping[str, Network | Sequence[Network]]
                         label=rf"{name} ($\langle \ell_0 \rangle$ = {l0.mean():.3g})")
         ax.set(xlabel=r"$\ell_0 / \langle \ell_0 \rangle$", ylabel="probability density")
         ax.legend()
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+        write_figure(fig, path, dpi=dpi, bbox_inches="tight")
     finally:
         plt.close(fig)

@@ -2,7 +2,8 @@
 
 Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot state), inside
 :func:`styled`, and written by :func:`save` as PNG and PDF (atomically, without a creation
-date in the PDF).
+date in the PDF). Every figure of lmpfiber is written by :func:`write_figure`: atomically, in
+the format of its file's suffix.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ..errors import ParameterError
 from ..io.atomic import atomic_path
 
 #: The style file (package data).
@@ -58,17 +60,30 @@ def size_colors(sizes: Iterable[float]) -> dict:
     return {s: cmap(0.9 * i / (len(sizes) - 1)) for i, s in enumerate(sizes)}
 
 
+def write_figure(fig: Figure, path: str | os.PathLike, **savefig) -> Path:
+    """Write ``fig`` to ``path`` atomically, in the format of its suffix (``.png``, ``.pdf``,
+    ``.svg``, ...; :class:`ParameterError` for one matplotlib does not write); ``savefig``:
+    further keywords of :meth:`Figure.savefig`. Returns ``path``."""
+    path = Path(path)
+    fmt = path.suffix.lower().lstrip(".")
+    known = fig.canvas.get_supported_filetypes()
+    if fmt not in known:
+        raise ParameterError("output", f"{path}: no figure format {path.suffix!r}; choose a "
+                                       f"suffix of {', '.join('.' + k for k in sorted(known))}",
+                             value=str(path))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=fmt, **savefig)
+    return path
+
+
 def save(fig: Figure, folder: str | os.PathLike, name: str,
          formats: Iterable[str] = ("png", "pdf")) -> list[str]:
     """Write ``fig`` as ``folder/name.<format>`` for each format; return the file names."""
     files = []
     with styled():
         for fmt in formats:
-            path = Path(folder) / f"{name}.{fmt}"
             meta = {"CreationDate": None} if fmt == "pdf" else {"Software": None}
-            with atomic_path(path) as tmp:
-                fig.savefig(tmp, format=fmt, metadata=meta)
-            files.append(path.name)
+            files.append(write_figure(fig, Path(folder) / f"{name}.{fmt}", metadata=meta).name)
     return files
 
 

@@ -9,7 +9,8 @@ from pathlib import Path
 from ..engines.lammps import LammpsShear
 from ..io import read_data
 from ..protocol import critical_strain, preset
-from .options import add_data, add_minimizer, add_protocol, minimizer, protocol
+from ..records import read_journal
+from .options import add_data, add_minimizer, add_protocol, minimizer, output, protocol
 from .progress import bar, protocol_steps
 
 
@@ -20,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--negative", action="store_true", help="shear in the negative direction")
     add_protocol(p)
     add_minimizer(p, preset("paper").minimizer)
-    p.add_argument("--journal", type=Path, default=None,
+    p.add_argument("--journal", type=output("--journal"), default=None,
                    help="journal file: a killed run given the same file resumes where it "
                         "stopped; kept afterwards (default: none)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -29,6 +30,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> None:
     chosen = protocol(args)
+    if args.journal is not None and args.journal.exists():
+        read_journal(args.journal)  # a damaged or foreign journal refused before any computing
     net = read_data(args.data, dim=args.dim)
     progress = bar(1 + chosen.bisections + 2, Path(args.data).stem, args.quiet)
     try:

@@ -1,22 +1,23 @@
-"""``lmpfiber draw``: a PNG snapshot of a data file, bonds drawn through the periodic box."""
+"""``lmpfiber draw``: a picture of a data file, bonds drawn through the periodic box."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..io import read_data
-from .options import add_data
+from .options import FIGURE_SUFFIXES, add_data, add_output
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("draw", help="PNG snapshot of a data file, bonds through the periodic box")
+    p = sub.add_parser("draw", help="picture (PNG, PDF, SVG, ...) of a data file, bonds "
+                                    "through the periodic box")
     add_data(p)
     p.add_argument("--color-by", choices=("none", "fiber", "l0"), default="none",
                    help="bond colour: none, fiber id or rest length (default none)")
     p.add_argument("--dpi", type=int, default=200, help="resolution (default 200)")
-    p.add_argument("-o", "--output", type=Path, required=True, help="PNG file to write")
+    add_output(p, "figure to write (.png, .pdf, .svg, ...: the format of its suffix)",
+               suffixes=FIGURE_SUFFIXES)
     p.set_defaults(func=run)
 
 

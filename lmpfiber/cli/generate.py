@@ -4,17 +4,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..io import write_data
 from ..models import generate
-from .options import add_model, model_params
+from .options import add_model, add_output, model_params
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("generate", help="build a network and write a LAMMPS data file")
     add_model(p)
-    p.add_argument("-o", "--output", type=Path, required=True, help="data file to write")
+    add_output(p, "data file to write")
     p.set_defaults(func=run)
 
 

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from .options import add_frames_source, number
+from .options import add_frames_source, add_output, number
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,8 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="every K-th frame (default 1)")
     p.add_argument("--fps", type=number("--fps"), default=4.0, help="frames per second (4)")
     p.add_argument("--dpi", type=number("--dpi", int), default=100, help="resolution (100)")
-    p.add_argument("-o", "--output", type=Path, required=True,
-                   help="movie: .mp4 (ffmpeg; a .gif of the same name without it) or .gif")
+    add_output(p, "movie: .mp4 (ffmpeg; a .gif of the same name without it) or .gif",
+               suffixes=(".mp4", ".gif"))
     p.set_defaults(func=run)
 
 

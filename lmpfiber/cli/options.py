@@ -14,6 +14,7 @@ from typing import Any, Callable
 
 from ..engines.lammps.minimizer import MIN_STYLES, POLISH_STYLES, Minimizer
 from ..errors import ParameterError
+from ..io.atomic import check_output
 from ..models import MODELS
 from ..protocol import PRESETS, SEARCHES, Protocol, preset
 
@@ -37,6 +38,28 @@ def number(flag: str, kind: Callable[[str], Any] = float, positive: bool = True)
             raise argparse.ArgumentTypeError(f"{flag} must be > 0, got {text}")
         return value
     return parse
+
+
+#: Suffixes of the figures the commands write (matplotlib picks the format by suffix).
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".eps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp")
+
+
+def output(flag: str, *, folder: bool = False, suffixes: tuple[str, ...] | None = None):
+    """argparse type: an output file (or ``folder``) that can be written, checked when the
+    command line is read, before any computing (:func:`lmpfiber.io.atomic.check_output`)."""
+    def parse(text: str) -> Path:
+        try:
+            return check_output(Path(text), flag, folder=folder, suffixes=suffixes)
+        except ParameterError as exc:
+            raise argparse.ArgumentTypeError(exc.message) from None
+    return parse
+
+
+def add_output(p: argparse.ArgumentParser, what: str, *, folder: bool = False,
+               suffixes: tuple[str, ...] | None = None) -> None:
+    """The required ``-o/--output`` of a command (``what`` for its help)."""
+    p.add_argument("-o", "--output", type=output("--output", folder=folder, suffixes=suffixes),
+                   required=True, help=f"{what} (a missing folder is created)")
 
 
 def settle_value(text: str) -> float | None:
@@ -187,7 +210,7 @@ def add_data(p: argparse.ArgumentParser) -> None:
 
 def add_dump(p: argparse.ArgumentParser, what: str) -> None:
     """--dump and --dump-every: a trajectory of relaxed states (``what`` says which)."""
-    p.add_argument("--dump", type=Path, default=None, metavar="TRAJ.lammpstrj",
+    p.add_argument("--dump", type=output("--dump"), default=None, metavar="TRAJ.lammpstrj",
                    help=f"write a trajectory of {what}: TRAJ.lammpstrj (atoms), "
                         "TRAJ.bonds.lammpstrj (bond lengths and forces), TRAJ.frames.txt "
                         "(gamma, energy, stress, box per frame) and TRAJ.data (the network)")

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..errors import ParameterError
-from .options import add_frames_source
+from .options import FIGURE_SUFFIXES, add_frames_source, add_output
 
 
 def frame_pairs(text: str) -> list[tuple[int, int]]:
@@ -24,7 +23,8 @@ def frame_pairs(text: str) -> list[tuple[int, int]]:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("picture", help="force chains of a frame (paper Fig. 3a) or nonaffine "
-                                       "displacements between frames (Fig. A5), as PNG")
+                                       "displacements between frames (Fig. A5), as PNG, PDF, "
+                                       "SVG, ...")
     add_frames_source(p)
     kind = p.add_mutually_exclusive_group(required=True)
     kind.add_argument("--chains", action="store_true",
@@ -40,7 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--direction", type=int, choices=(1, -1), default=1,
                    help="shear direction of the default frames (default 1)")
     p.add_argument("--dpi", type=int, default=200, help="resolution (default 200)")
-    p.add_argument("-o", "--output", type=Path, required=True, help="PNG file to write")
+    add_output(p, "figure to write (.png, .pdf, .svg, ...: the format of its suffix)",
+               suffixes=FIGURE_SUFFIXES)
     p.set_defaults(func=run)
 
 

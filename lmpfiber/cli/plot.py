@@ -1,4 +1,4 @@
-"""``lmpfiber plot``: figures of sample records (PNG)."""
+"""``lmpfiber plot``: figures of sample records (PNG, PDF, SVG, ...)."""
 
 from __future__ import annotations
 
@@ -7,14 +7,16 @@ import sys
 from pathlib import Path
 
 from ..records import read_record
+from .options import FIGURE_SUFFIXES, add_output
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot", help="one sample: E, sigma, K vs gamma - gamma_c and psi vs "
                                     "gamma; several or bending records of one network: K vs "
-                                    "|gamma - gamma_c| per kappa (PNG)")
+                                    "|gamma - gamma_c| per kappa (PNG, PDF, SVG, ...)")
     p.add_argument("records", type=Path, nargs="+", help="sample records (<stem>.json)")
-    p.add_argument("-o", "--output", type=Path, required=True, help="PNG file to write")
+    add_output(p, "figure to write (.png, .pdf, .svg, ...: the format of its suffix)",
+               suffixes=FIGURE_SUFFIXES)
     p.set_defaults(func=run)
 
 

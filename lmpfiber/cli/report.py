@@ -10,6 +10,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import ParameterError
+from .options import add_output
 
 #: Command-line flag of each :class:`lmpfiber.analysis.pipeline.Options` field.
 FLAGS = {"n_bootstrap": "--bootstrap", "seed": "--seed", "nu": "--nu",
@@ -27,8 +28,8 @@ def register(sub) -> None:
                                       "a table of relaxed states")
     p.add_argument("source", type=Path,
                    help="study store folder, or a .parquet/.csv table (one row per state)")
-    p.add_argument("-o", "--output", type=Path, required=True,
-                   help="folder to write report.md, summary.json and the figures into")
+    add_output(p, "folder to write report.md, summary.json and the figures into",
+               folder=True)
     p.add_argument("--bootstrap", type=int, default=N_RESAMPLES,
                    help=f"bootstrap resamples of the seeds of each W (default {N_RESAMPLES})")
     p.add_argument("--seed", type=int, default=SEED,
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> None:
                           off_critical=args.off_critical,
                           formats=tuple(f.strip() for f in args.formats.split(",") if f.strip()))
     except ParameterError as exc:
-        raise ParameterError(FLAGS.get(exc.name, exc.name), str(exc).split(": ", 1)[1]) from None
+        raise exc.renamed(FLAGS.get(exc.name, exc.name)) from None
     s = report(args.source, args.output, options)
     print(f"wrote {args.output / 'report.md'}, summary.json and {len(s['figures'])} figures")
     for key in ("f", "nu", "lambda", "phi", "Kc_over_rho_inf"):

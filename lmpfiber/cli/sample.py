@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..jobs import SampleJob
 from ..protocol import preset
-from .options import (add_dump, add_minimizer, add_model, add_protocol, minimizer, model_params,
-                      protocol)
+from .options import (add_dump, add_minimizer, add_model, add_output, add_protocol, minimizer,
+                      model_params, protocol)
 from .progress import bar, protocol_steps
 
 
@@ -26,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_dump(p, "gamma = 0, the floppy bracketing states and the sweep from gamma_c (the "
                 "first is the critical state) of each direction; kappa > 0: the bending "
                 "sweeps. The record names the trajectory")
-    p.add_argument("-o", "--output", type=Path, required=True, help="folder of the records")
+    add_output(p, "folder of the records", folder=True)
     p.add_argument("--force", action="store_true", help="redo a sample whose record exists")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

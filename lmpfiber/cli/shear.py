@@ -5,13 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 from itertools import count
-from pathlib import Path
 
 from ..engines.lammps import LammpsShear, Minimizer
 from ..io import read_data
 from ..io.atomic import atomic_path
 from ..protocol import strain_grid, sweep
-from .options import add_data, add_dump, add_minimizer, minimizer, number
+from .options import add_data, add_dump, add_minimizer, add_output, minimizer, number
 from .progress import bar
 
 
@@ -26,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "forces, no angle terms)")
     add_minimizer(p, Minimizer())
     add_dump(p, "the relaxed states (gamma = 0 and every step)")
-    p.add_argument("-o", "--output", type=Path, required=True, help="CSV table to write")
+    add_output(p, "CSV table to write")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ..engines.base import ShearEngine, StepResult
+from ..errors import ParameterError, check_range
 from ..physics.conventions import shear_component
 from ..physics.shear import differential_modulus
 
@@ -41,6 +42,18 @@ def sweep(engine: ShearEngine, gammas: Iterable[float], *, relax_first: bool = T
 
 
 def strain_grid(gamma_max: float, dgamma: float) -> np.ndarray:
-    """Uniform strain steps dgamma, 2 dgamma, ... up to gamma_max (sign of gamma_max kept)."""
+    """Strain steps dgamma, 2 dgamma, ... up to gamma_max (its sign is the direction), ending
+    at gamma_max: when |gamma_max| is not a whole number of steps, the last step is shorter.
+
+    ``dgamma`` must be in (0, |gamma_max|] and gamma_max finite and non-zero
+    (:class:`~lmpfiber.errors.ParameterError`)."""
+    check_range("gamma_max", gamma_max)
+    if gamma_max == 0:
+        raise ParameterError("gamma_max", "must be non-zero (its sign is the direction), got 0",
+                             value=gamma_max)
+    check_range("dgamma", dgamma, 0.0, abs(gamma_max), lo_open=True)
     n = int(np.floor(abs(gamma_max) / dgamma + 1e-9))
-    return np.sign(gamma_max) * dgamma * np.arange(1, n + 1)
+    grid = dgamma * np.arange(1, n + 1)
+    if abs(gamma_max) - n * dgamma > 1e-9 * dgamma:
+        grid = np.append(grid, abs(gamma_max))
+    return np.sign(gamma_max) * grid

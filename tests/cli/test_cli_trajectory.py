@@ -121,5 +121,7 @@ def test_picture_errors(tmp_path, capsys):
     assert main(["picture", str(run.dump), "--nonaffine", "--pairs", "0:1,1:2", "-o", out]) == 0
     with pytest.raises(SystemExit):
         main(["picture", str(run.dump), "--nonaffine", "--pairs", "0-1", "-o", out])
-    assert main(["movie", str(run.dump), "-o", str(tmp_path / "m.avi")]) == 2
-    assert "a movie is .mp4 or .gif" in capsys.readouterr().err
+    capsys.readouterr()
+    with pytest.raises(SystemExit):  # refused when the command line is read
+        main(["movie", str(run.dump), "-o", str(tmp_path / "m.avi")])
+    assert "m.avi must end in .mp4, .gif" in capsys.readouterr().err
