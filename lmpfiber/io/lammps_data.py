@@ -30,10 +30,11 @@ from pathlib import Path
 import numpy as np
 
 from ..physics.conventions import harmonic_k
-from ..errors import DataFileError, ParameterError, check_range
+from ..errors import DataFileError, ParameterError, check_range, check_type
 from ..physics.bending import TERMS_PER_ANGLE, bending_triplets, lammps_angle_coeffs
 from ..physics.network import NO_FIBER, Box, Network
 from .atomic import write_text_atomic
+from .network_checks import check_network_file, file_dimension
 
 __all__ = ["read_data", "write_data"]
 
@@ -141,8 +142,10 @@ def write_data(network: Network, path: str | os.PathLike, *, mu: float = 1.0,
     title : str
         The first line (one line).
     """
-    check_range("mu", float(mu), 0.0, lo_open=True)
-    check_range("kappa", float(kappa), 0.0)
+    check_type("network", network, Network, " (write_data(network, path): the network "
+                                             "comes first)")
+    check_range("mu", mu, 0.0, lo_open=True)
+    check_range("kappa", kappa, 0.0)
     if "\n" in title or "\r" in title:
         raise ParameterError("title", "must be a single line")
     write_text_atomic(path, _render(network, float(mu), title, float(kappa)))
@@ -161,8 +164,7 @@ class _Reader:
         self.sections: dict[str, tuple[int, str, list[tuple[int, list[str], str]]]] = {}
 
     def error(self, message: str, lineno: int | None = None) -> DataFileError:
-        where = f"{self.path}:{lineno}" if lineno else f"{self.path}"
-        return DataFileError(f"{where}: {message}")
+        return DataFileError(message, path=self.path, line=lineno)
 
     def number(self, token: str, kind: type, what: str, lineno: int):
         """``kind(token)`` for kind int or float (finite), else a :class:`DataFileError`."""
@@ -240,10 +242,11 @@ class _Reader:
                              f"{declared} {count_key}", lineno)
         return rows
 
-    def atoms(self) -> tuple[dict[int, int], np.ndarray]:
-        """Map atom id -> 0-based node index (increasing id) and (N, 3) positions."""
+    def atoms(self) -> tuple[dict[int, int], np.ndarray, np.ndarray]:
+        """Map atom id -> 0-based node index (increasing id), (N, 3) positions and the line
+        of each node."""
         if "Atoms" not in self.sections:
-            raise self.error("no Atoms section")
+            raise self.error("no Atoms section: not a LAMMPS data file of a network")
         style = self.sections["Atoms"][1]
         if style not in _ATOM_STYLES:
             raise self.error(f"atom style {style!r} is not supported (need bond, angle or "
@@ -268,7 +271,8 @@ class _Reader:
             xyz.append([self.number(v, float, c, lineno) for v, c in zip(fields[3:6], "xyz")])
         order = np.argsort(ids, kind="stable")
         index = {ids[k]: node for node, k in enumerate(order)}
-        return index, np.array(xyz, dtype=float).reshape(-1, 3)[order]
+        lines = np.array(list(seen.values()), dtype=np.int64)[order]
+        return index, np.array(xyz, dtype=float).reshape(-1, 3)[order], lines
 
     def rest_lengths_by_type(self) -> dict[int, float]:
         if "Bond Coeffs" not in self.sections:
@@ -294,8 +298,10 @@ class _Reader:
                 raise self.error(f"r0 of bond type {t} must be > 0, got {fields[2]}", lineno)
         return r0
 
-    def bonds(self, index: dict[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Bonds as node-index pairs, rest lengths and fiber ids, in increasing bond id."""
+    def bonds(self, index: dict[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                     np.ndarray]:
+        """Bonds as node-index pairs, rest lengths, fiber ids and lines, in increasing bond
+        id."""
         rows = self.section("Bonds", "bonds")
         r0 = self.rest_lengths_by_type()
         if rows and "Bond Coeffs" not in self.sections:
@@ -323,7 +329,8 @@ class _Reader:
             fibers.append(int(m[1]) if m else NO_FIBER)
         order = np.argsort(ids, kind="stable")
         return (np.array(pairs, dtype=np.int64).reshape(-1, 2)[order],
-                np.array(rest, dtype=float)[order], np.array(fibers, dtype=np.int64)[order])
+                np.array(rest, dtype=float)[order], np.array(fibers, dtype=np.int64)[order],
+                np.array(list(seen.values()), dtype=np.int64)[order])
 
     def box(self, dim: int) -> Box:
         for key in _BOX_KEYS[:dim]:
@@ -364,9 +371,10 @@ def read_data(path: str | os.PathLike, *, dim: int | None = None) -> Network:
     Raises
     ------
     DataFileError
-        Naming the file and line: a missing or unreadable file, unknown sections, malformed
-        lines, counts that disagree with the header, bonds to missing atoms, bond types
-        without coefficients.
+        Naming the file and line: a missing, empty or unreadable file, unknown sections,
+        malformed lines, counts that disagree with the header, bonds to missing atoms, bond
+        types without coefficients, :mod:`~lmpfiber.io.network_checks` (atoms far outside the
+        box, duplicate or zero-length bonds), a 2D file read as 3D or a 3D one as 2D.
     """
     if dim is not None and dim not in (2, 3):
         raise ParameterError("dim", f"must be 2, 3 or None, got {dim!r}")
@@ -378,14 +386,15 @@ def read_data(path: str | os.PathLike, *, dim: int | None = None) -> Network:
         raise reader.error(f"cannot read: {err.strerror or err}") from err
     except UnicodeDecodeError:
         raise reader.error("not a text file") from None
+    if not text.strip():
+        raise reader.error("empty file, not a LAMMPS data file")
     reader.split(text)
-    index, xyz = reader.atoms()
-    bonds, rest, fibers = reader.bonds(index)
-    planar = bool((xyz[:, 2] == xyz[:1, 2]).all())
-    dim = dim or reader.recorded_dim or (2 if planar else 3)
-    if dim == 2 and not planar:
-        raise reader.error("atoms have different z, so the network cannot be 2D")
+    index, xyz, atom_lines = reader.atoms()
+    bonds, rest, fibers, bond_lines = reader.bonds(index)
+    dim = file_dimension(path, dim, reader.recorded_dim, bool((xyz[:, 2] == xyz[:1, 2]).all()))
+    box = reader.box(dim)
+    check_network_file(path, xyz[:, :dim], box, bonds, rest, fibers, atom_lines, bond_lines)
     try:
-        return Network(xyz[:, :dim], reader.box(dim), bonds, rest, fibers)
+        return Network(xyz[:, :dim], box, bonds, rest, fibers)
     except ParameterError as err:
         raise reader.error(f"not a valid network: {err}") from err
