@@ -22,6 +22,8 @@ from ..physics.conventions import connectivity, crosslink_connectivity
 from ..errors import ParameterError
 from ..physics.network import Network
 
+#: Connectivity below which no network without dangling bonds exists (z = 2: closed loops).
+Z_FLOOR = 2.0
 #: Largest relative shortfall (l1 + l2 - chord) / (l1 + l2) of two bonds counted as collinear.
 COLLINEAR_TOL = 1e-12
 
@@ -162,21 +164,28 @@ def dilute(network: Network, *, z: float, rng: np.random.Generator,
     target, |z_final - z| <= 2 / N_final: a candidate whose cascade would overshoot by more is
     skipped, and of the two states bracketing the target the nearer one is returned.
 
-    Raises :class:`ParameterError` (name ``"z"``) if z is outside (0, z_current], with z_current
-    the connectivity after pruning, or if no sequence of removals reaches it.
+    Raises :class:`ParameterError` (name ``"z"``) if z is outside (2, z_current], with z_current
+    the connectivity after pruning (a network without dangling bonds has z >= 2, and z = 2 is
+    closed loops, which carry no stress), if no sequence of removals reaches it, or if the
+    dilution leaves no bond.
     """
     target = float(z)
     graph = _Graph(network, crosslinks)
     graph.prune()
     z_cur = graph.z
-    if not 0.0 < target <= z_cur:
+    if not Z_FLOOR < target <= z_cur:
         over = " over crosslinks" if crosslinks else ""
-        raise ParameterError("z", f"target connectivity{over} must be in (0, {z_cur:.6g}] (the "
-                                  f"connectivity after pruning dangling bonds), got {z!r}")
-
-    if prune_after:
-        return _cut_then_prune(network, graph, target, rng)
-    return _cut_with_cascades(network, graph, target, rng)
+        raise ParameterError("z", f"target connectivity{over} must be in ({Z_FLOOR:g}, "
+                                  f"{z_cur:.6g}] (a network without dangling bonds has z >= 2, "
+                                  "z = 2 being closed loops; the top is the connectivity after "
+                                  f"pruning dangling bonds), got {z!r}", value=z,
+                             allowed=f"({Z_FLOOR:g}, {z_cur:.6g}]")
+    diluted = (_cut_then_prune if prune_after else _cut_with_cascades)(network, graph, target,
+                                                                         rng)
+    if diluted.n_bonds == 0:
+        raise ParameterError("z", f"dilution to z = {target:g} with dangling-bond pruning left "
+                                  "no bond: ask for a higher z", value=z)
+    return diluted
 
 
 def _cut_then_prune(network: Network, graph: _Graph, target: float,

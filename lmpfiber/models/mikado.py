@@ -35,6 +35,8 @@ not merged.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -44,6 +46,18 @@ from ..errors import ParameterError, check_range
 from ..physics.network import Box, Network
 from .dilution import dilute, merge_collinear, prune_dangling
 from .registry import Option, register
+
+
+#: Peak memory of generation per expected crosslink (bytes; measured: 1.0-1.2 kB at
+#: W = 100 and 200, rho = 7).
+BYTES_PER_CROSSLINK = 1500.0
+
+
+def expected_crosslinks(W: float, density: float, length: float | None) -> float:
+    """Expected crossings of N = rho W^2 / L^2 fibers of length L: N rho / pi
+    (W^2 for the default L = rho / sqrt(pi))."""
+    L = density / math.sqrt(math.pi) if length is None else length
+    return density ** 2 * W ** 2 / (math.pi * L ** 2)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -122,7 +136,9 @@ def _merge_short(network: Network, min_segment: float) -> Network:
           Option("min_segment", "mikado: merge crosslinks closer than this along a fiber"),
           Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
                                 "order; the final z lies above the target)", None),
-          summary="random straight fibers of length L crosslinked where they cross")
+          summary="random straight fibers of length L crosslinked where they cross",
+          memory=lambda p: BYTES_PER_CROSSLINK * expected_crosslinks(p["W"], p["density"],
+                                                                     p["length"]))
 def mikado(*, W: float, seed: int, density: float = 7.0, length: float | None = None,
            z: float | None = None, min_segment: float | None = None,
            prune_after: bool = False) -> Network:

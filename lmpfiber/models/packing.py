@@ -321,7 +321,8 @@ def jam(*, W: int, seed: int, dim: int = 2) -> tuple[float, Network]:
 
 
 @register("packing", Option("dim", "packing: dimension (default 2)", int, choices=(2, 3)),
-          summary="contact network of a jammed bidisperse packing (2D or 3D)")
+          summary="contact network of a jammed bidisperse packing (2D or 3D)",
+          memory=lambda p: 40e6 + 20e3 * p["W"] ** p["dim"])  # LAMMPS + per particle, bytes
 def packing(*, W: int, seed: int, dim: int = 2, z: float | None = None) -> Network:
     """Jammed-packing-derived network of W^dim bidisperse particles (module docstring).
 

@@ -28,6 +28,8 @@ from .dilution import dilute, prune_dangling
 from .registry import Option, register
 
 _SQRT3_2 = np.sqrt(3.0) / 2.0
+#: Peak memory of generation per lattice site (bytes; measured: 1.5 kB at W = 200 and 400).
+BYTES_PER_SITE = 2000.0
 
 
 def _check_w(W: int) -> int:
@@ -65,7 +67,8 @@ def _lattice_lines(W: int) -> list[tuple[int, np.ndarray]]:
           Option("phantom", "triangular: phantomize (z <= 4)", None),
           Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
                                 "order; the final z lies above the target)", None),
-          summary="diluted (or phantomized) triangular lattice of straight fibers")
+          summary="diluted (or phantomized) triangular lattice of straight fibers",
+          memory=lambda p: BYTES_PER_SITE * p["W"] ** 2)
 def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
                phantom: bool = False, prune_after: bool = False) -> Network:
     """Triangular fiber network of W x W nodes, optionally phantomized, cut and diluted.

@@ -22,6 +22,9 @@ from .registry import Option, register
 #: Image shifts of the 3 x 3 periodic patch; index 4 is the unshifted box.
 _SHIFTS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=np.int64)
 _CENTER = 4
+#: Peak memory of generation per unit area, W^2 / 2 seeds and their 8 images handed to Qhull
+#: (bytes; measured: 7.3-7.6 kB at W = 100 and 200).
+BYTES_PER_AREA = 9000.0
 
 
 def _vertex_keys(seeds: np.ndarray, n: int) -> np.ndarray:
@@ -40,7 +43,8 @@ def _vertex_keys(seeds: np.ndarray, n: int) -> np.ndarray:
 @register("voronoi", Option("prune_after", "cut bonds until z, then prune dangling bonds (the "
                                            "paper's order; the final z lies above the target)",
                              None),
-          summary="edges of the Voronoi tessellation of random seeds")
+          summary="edges of the Voronoi tessellation of random seeds",
+          memory=lambda p: BYTES_PER_AREA * p["W"] ** 2)
 def voronoi(*, W: float, seed: int, z: float | None = None, prune_after: bool = False
             ) -> Network:
     """Periodic 2D Voronoi network of round(W^2/2) random seeds in a W x W box (paper, Models).

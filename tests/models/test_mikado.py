@@ -127,7 +127,7 @@ def test_dilution_lands_on_crosslink_target(kwargs):
 
 
 def test_z_above_the_pruned_network_is_refused():
-    with pytest.raises(ParameterError, match=r"over crosslinks must be in \(0, 3\.[45]") as err:
+    with pytest.raises(ParameterError, match=r"over crosslinks must be in \(2, 3\.[45]") as err:
         mikado(W=20, seed=1, z=3.6)
     assert err.value.name == "z"
 

@@ -116,7 +116,7 @@ def test_bad_w(W):
 def test_bad_z(z):
     with pytest.raises(ParameterError) as err:
         triangular(W=12, z=z, seed=0)  # z_max = 6 - 6/W = 5.5 after the cut
-    assert err.value.name == "z" and "(0, 5.5]" in str(err.value)
+    assert err.value.name == "z" and "(2, 5.5]" in str(err.value)
 
 
 def test_z_max_allowed():
@@ -164,15 +164,12 @@ def test_dilute_errors():
     # two triangles sharing node 2: z = 12/5 = 2.4
     net = tiny([[0, 1], [1, 2], [2, 0], [2, 3], [3, 4], [4, 2]])
     rng = np.random.default_rng(0)
-    for z in (0, -1, 2.5):
-        with pytest.raises(ParameterError, match=r"\(0, 2\.4\]") as err:
+    for z in (0, -1, 0.5, 2.0, 2.5):  # z <= 2: no network without dangling bonds, or loops
+        with pytest.raises(ParameterError, match=r"\(2, 2\.4\]") as err:
             dilute(net, z=z, rng=rng)
         assert err.value.name == "z"
-    # every removal cascades to a single triangle (z = 2) or nothing: 0.5 is unreachable
-    with pytest.raises(ParameterError, match="cannot be reached") as err:
-        dilute(net, z=0.5, rng=rng)
-    assert err.value.name == "z"
-    assert dilute(net, z=2.0, rng=rng).n_bonds == 3
+    # every removal cascades to a single triangle (z = 2, within one bond of 2.1) or nothing
+    assert dilute(net, z=2.1, rng=rng).n_bonds == 3
     assert dilute(net, z=2.4, rng=rng) == net
 
 
