@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass, field, replace
@@ -15,13 +16,18 @@ from typing import Any, Callable, Mapping
 import pandas as pd
 
 from ..engines.lammps import LammpsShear, Minimizer
-from ..errors import ParameterError, check_integer, check_range
+from ..errors import (DataFileError, ParameterError, SettingsMismatchError, check_integer,
+                      check_range)
 from ..models import generate, lookup
+from ..models.percolation import check_shear_spanning
 from ..physics.network import Network
 from ..protocol import BendingRun, Protocol, SampleRun, preset, run_bending_sample, run_sample
-from ..records import record_exists, write_record
+from ..records import read_journal, read_record, write_record
 from .frames import SampleFrames, relative_entry
 from .metadata import bending_metadata, sample_metadata
+from .settings import differences, job_settings, recorded_settings
+
+_log = logging.getLogger("lmpfiber")
 
 
 @dataclass(frozen=True)
@@ -105,6 +111,7 @@ class SampleJob:
         names its files and the table row of each frame. Dumping does not change the run."""
         check_integer("dump_every", dump_every, 1)
         net = self.network()
+        check_shear_spanning(net)  # before any LAMMPS instance starts
         engine: dict[str, Any] = {"name": "lammps", "mu": self.mu,
                                   "minimizer": asdict(self.minimizer)}
         with ExitStack() as stack:
@@ -132,22 +139,45 @@ class SampleJob:
             meta["trajectory"] = frames.entry()
         return SampleResult(run.table, meta, run)
 
+    def recorded(self, path: str | os.PathLike) -> bool:
+        """Is ``path`` an intact record of this job's settings? False if there is none (a
+        damaged one is reported and redone); a record of other settings is a
+        :class:`~lmpfiber.errors.SettingsMismatchError` listing the differences."""
+        path = Path(path)
+        if not path.exists():
+            return False
+        try:
+            metadata = read_record(path).metadata
+        except DataFileError as exc:
+            _log.warning("%s; running the sample again", exc)
+            return False
+        asked = job_settings(self)
+        changed = differences(recorded_settings(metadata, asked), asked)
+        if changed:
+            raise SettingsMismatchError(
+                "output", f"{path} is a record of other settings ({'; '.join(changed)}): give "
+                          "another output folder, or --force (force=True) to redo it with "
+                          "these", value=str(path))
+        return True
+
     def write(self, folder: str | os.PathLike, *, force: bool = False,
               on_step: Callable[[dict], None] | None = None,
               dump: str | os.PathLike | None = None, dump_every: int = 1
               ) -> tuple[Path, SampleResult | None]:
         """Run the sample into its record ``folder/<stem>.json`` (resuming from
         ``<stem>.journal`` if a run was killed); an intact record is kept (result None)
-        unless ``force``. ``dump``, ``dump_every``: as :meth:`run` (the record names the
-        trajectory's files relative to its folder). Returns the record's path and the
-        result."""
+        unless ``force``; a record of other settings is refused (:meth:`recorded`).
+        ``dump``, ``dump_every``: as :meth:`run` (the record names the trajectory's files
+        relative to its folder). Returns the record's path and the result."""
         folder = Path(folder)
         path, journal = folder / f"{self.stem}.json", folder / f"{self.stem}.journal"
-        if record_exists(path) and not force:
+        if not force and self.recorded(path):
             journal.unlink(missing_ok=True)  # left by a kill between record and clean-up
             return path, None
         if force:
             journal.unlink(missing_ok=True)
+        elif journal.exists():
+            read_journal(journal)  # a damaged or foreign journal refused before any computing
         result = self.run(journal=journal, on_step=on_step, dump=dump,
                           dump_every=dump_every)  # the journal makes the folder
         meta = result.metadata

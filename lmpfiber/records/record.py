@@ -42,12 +42,12 @@ class Record:
         return float(self.metadata.get("bending", {}).get("kappa", 0.0))
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """JSON-ready copy: numpy scalars/arrays to Python, NaN/inf to None, int keys to str."""
     if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, (np.integer, np.bool_)):
         return value.item()
     if isinstance(value, (float, np.floating)):
@@ -77,7 +77,7 @@ def write_record(path: str | os.PathLike, table: pd.DataFrame, metadata: dict[st
     table_path = path.with_name(_table_name(path.stem, sha))
     with atomic_path(table_path) as tmp:
         tmp.write_bytes(data)
-    meta = {**_plain(metadata), "format": RECORD_FORMAT,
+    meta = {**plain(metadata), "format": RECORD_FORMAT,
             "table": {"file": table_path.name, "sha256": sha, "rows": len(table)}}
     write_text_atomic(path, json.dumps(meta, indent=1, allow_nan=False) + "\n")
     pattern = re.compile(re.escape(path.stem) + r"\.[0-9a-f]{16}\.parquet")
