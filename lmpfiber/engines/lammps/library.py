@@ -4,14 +4,21 @@ The PyPI ``lammps`` wheel links ``liblammps.so`` against ``libmpi.so.12``, which
 wheel installs under ``<prefix>/lib`` -- a directory the dynamic loader does not search. We load
 that library once with ``RTLD_GLOBAL`` before importing ``lammps``, so no ``LD_LIBRARY_PATH``
 is needed.
+
+MPI is finalized once, when the process exits (:func:`atexit.register`, run on a normal exit,
+an uncaught exception, Ctrl-C, and the command line's SIGTERM): every LAMMPS instance still
+open is closed first. Without it each process leaves MPICH's 1 MB shared-memory segment
+``/dev/shm/mpich_shm_<pid>_0`` behind. A process killed by SIGKILL cannot clean up.
 """
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import functools
 import os
 import sys
+import weakref
 from importlib import metadata
 from types import ModuleType
 
@@ -51,13 +58,33 @@ def lammps_module() -> ModuleType:
     return lammps
 
 
+#: The LAMMPS instances of this process not yet garbage collected, closed at exit.
+_INSTANCES: "weakref.WeakSet" = weakref.WeakSet()
+#: The LAMMPS shared library, once an instance has started (None: MPI never initialized).
+_LIBRARY: list = []
+
+
 def new_instance(cmdargs: list[str] | None = None):
     """A new ``lammps.lammps`` instance (screen off unless ``cmdargs`` say otherwise)."""
     mod = lammps_module()
     try:
-        return mod.lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"]
-                          + list(cmdargs or []))
+        lmp = mod.lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"]
+                         + list(cmdargs or []))
     except OSError as exc:
         raise LammpsUnavailableError(
             f"LAMMPS cannot start ({exc}); the lammps wheel needs {_MPI_SONAME} from the "
             "'mpich' package: pip install 'lammps[mpi]'") from exc
+    if not _LIBRARY:
+        _LIBRARY.append(lmp.lib)
+        atexit.register(finalize)
+    _INSTANCES.add(lmp)
+    return lmp
+
+
+def finalize() -> None:
+    """Close every open LAMMPS instance and finalize MPI (run at exit; no LAMMPS instance
+    can start afterwards in this process)."""
+    for lmp in list(_INSTANCES):
+        lmp.close()
+    if _LIBRARY:
+        _LIBRARY.pop().lammps_mpi_finalize()
