@@ -70,3 +70,27 @@ def test_shear_deck_writes_the_trajectory_of_the_driver(diluted12, tmp_path):
         assert a.read_bytes() == b.read_bytes(), a.name
     assert deck.atoms.read_text().count("ITEM: TIMESTEP") == 3  # states 0, 3, 6 of 0..8
     assert drv.data.is_file() and not deck.data.exists()
+
+
+def test_the_deck_runs_clean(diluted12, tmp_path):
+    """With -log none the deck leaves only its table, prints no warning (the image-flag check
+    cannot pass for a box-spanning network and is muted around minimize), ends at gamma_max
+    when it is no multiple of dgamma, and says which steps converged (fnorm <= ftol)."""
+    data = tmp_path / "net.data"
+    write_data(diluted12, data)
+    proc = subprocess.run(
+        [lmp_executable(), "-log", "none", "-in", str(template_dir() / "shear.lmp"),
+         "-var", "templates", str(template_dir()), "-var", "data", str(data), "-var",
+         "gamma_max", "0.055", "-var", "dgamma", "0.01", "-var", "min_style", "cg",
+         "-var", "maxiter", "40"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "WARNING" not in proc.stdout + proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["net.data", "sweep.txt"]
+    header = (tmp_path / "sweep.txt").read_text().splitlines()[0]
+    assert header.split()[-3:] == ["iterations", "fnorm", "converged"]
+    table = np.loadtxt(tmp_path / "sweep.txt")
+    np.testing.assert_allclose(table[:, 0], [0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.055],
+                               atol=1e-15)
+    np.testing.assert_array_equal(table[:, -1], table[:, -2] <= 1e-12)
+    assert not table[:, -1].all()  # 40 CG iterations are too few for some steps: they show
