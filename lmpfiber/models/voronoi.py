@@ -17,11 +17,14 @@ from scipy.spatial import Voronoi
 from ..errors import ParameterError, check_range
 from ..physics.network import Box, Network
 from .dilution import dilute, prune_dangling
-from .registry import register
+from .registry import Option, register
 
 #: Image shifts of the 3 x 3 periodic patch; index 4 is the unshifted box.
 _SHIFTS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=np.int64)
 _CENTER = 4
+#: Peak memory of generation per unit area, W^2 / 2 seeds and their 8 images handed to Qhull
+#: (bytes; measured: 7.3-7.6 kB at W = 100 and 200).
+BYTES_PER_AREA = 9000.0
 
 
 def _vertex_keys(seeds: np.ndarray, n: int) -> np.ndarray:
@@ -37,17 +40,32 @@ def _vertex_keys(seeds: np.ndarray, n: int) -> np.ndarray:
     return key.reshape(len(key), 9)
 
 
-@register("voronoi", summary="edges of the Voronoi tessellation of random seeds")
-def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
-    """Periodic 2D Voronoi network of round(W^2/2) random seeds in a W x W box.
+@register("voronoi", Option("prune_after", "cut bonds until z, then prune dangling bonds (the "
+                                           "paper's order; the final z lies above the target)",
+                             None),
+          summary="edges of the Voronoi tessellation of random seeds",
+          memory=lambda p: BYTES_PER_AREA * p["W"] ** 2)
+def voronoi(*, W: float, seed: int, z: float | None = None, prune_after: bool = False
+            ) -> Network:
+    """Periodic 2D Voronoi network of round(W^2/2) random seeds in a W x W box (paper, Models).
 
-    W     box side (length units), >= 4
-    seed  seed of ``np.random.default_rng``; the same arguments give an identical network
-    z     target connectivity in (0, 3]; None keeps the full tessellation (every node degree 3)
+    Parameters
+    ----------
+    W : float
+        Box side (length units), >= 4.
+    seed : int
+        Seed of ``np.random.default_rng``; the same arguments give an identical network.
+    z : float, optional
+        Target connectivity in (0, 3]; None keeps the full tessellation (every node degree 3).
+    prune_after : bool
+        Cut bonds until z is reached, then prune the dangling bonds (the paper's order).
+
+    Returns
+    -------
+    Network
 
     Nodes are the Voronoi vertices, bonds the Voronoi edges with rest length = edge length
-    (stress free); bonds belong to no fiber (fiber id -1). Dilution to ``z`` uses
-    :func:`dilute` (random bond removal with dangling-bond pruning).
+    (stress free) and no fiber; dilution to ``z`` by :func:`dilute`, then pruning.
     """
     W = check_range("W", float(W), 4.0, None)
     n = int(round(W * W / 2))
@@ -55,6 +73,19 @@ def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
     points = rng.random((n, 2)) * W
     vor = Voronoi((points[None] + W * _SHIFTS[:, None]).reshape(-1, 2))
 
+    node, positions = _periodic_graph(vor, n)
+    box = Box((W, W))
+    positions = box.wrap(positions)
+    rest = np.linalg.norm(box.minimum_image(positions[node[:, 1]] - positions[node[:, 0]]), axis=1)
+    network = Network(positions, box, node, rest)
+    if z is not None:
+        network = dilute(network, z=z, rng=rng, prune_after=prune_after)
+    return prune_dangling(network)
+
+
+def _periodic_graph(vor: Voronoi, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(edges as node pairs (3n, 2), node positions (2n, 2), unwrapped) of the periodic
+    tessellation ``vor`` of n central seeds and their 8 images (module docstring)."""
     # generating points of every vertex, from the regions of the patch points
     regions = [vor.regions[r] for r in vor.point_region]
     owner = np.repeat(np.arange(len(regions)), [len(r) for r in regions])
@@ -91,10 +122,4 @@ def voronoi(*, W: float, seed: int, z: float | None = None) -> Network:
         raise ParameterError("seed", f"periodic tessellation has {len(unique_keys)} vertices and "
                                      f"{len(edges)} edges instead of {2 * n} and {3 * n}; use "
                                      "another seed")
-    box = Box((W, W))
-    positions = box.wrap(positions)
-    rest = np.linalg.norm(box.minimum_image(positions[node[:, 1]] - positions[node[:, 0]]), axis=1)
-    network = Network(positions, box, node, rest)
-    if z is not None:
-        network = dilute(network, z=z, rng=rng)
-    return prune_dangling(network)
+    return node, positions
