@@ -102,13 +102,13 @@ def test_a_failing_sample_is_recorded_and_the_others_finish(tmp_path, scheduler,
     assert main(run) == 0
     err = capsys.readouterr().err
     assert "2 done, 0 finished elsewhere, 1 failed" in err
-    assert ("seed 1: failed: ParameterError: z: target connectivity must be in (0, 5.25] (the "
-            "connectivity after pruning dangling bonds), got 5.5 (attempt 1)") in err
+    assert "seed 1: failed: ParameterError: z: target connectivity must be in (2, 5.25]" in err
+    assert "got 5.5 (attempt 1)" in err
     assert len(_records(store)) == 2
     assert main(["study", "status", str(store)]) == 0
     out = capsys.readouterr().out
     assert "3 samples: 2 done, 1 failed, 0 running, 0 missing" in out
-    assert "seed 1: ParameterError: z: target connectivity must be in (0, 5.25]" in out
+    assert "seed 1: ParameterError: z: target connectivity must be in (2, 5.25]" in out
     assert "(attempt 1," in out
     assert main(run) == 0
     assert "2 done, 1 failed before (--retry-failed to rerun), 0 to run" in \

@@ -48,7 +48,7 @@ def test_a_sample_that_raises_is_recorded_with_every_attempt(tmp_path):
     task = _task(tmp_path, IMPOSSIBLE, 1, retries=1)
     out = run_task(task)
     assert out.status == "failed" and out.attempts == 2
-    assert out.message.startswith("ParameterError: z: target connectivity must be in (0, 5.25]")
+    assert out.message.startswith("ParameterError: z: target connectivity must be in (2, 5.25]")
     assert out.message.endswith("(attempt 2)")
     failed = json.loads((task.folder / "triangular_W8_z5.5_seed1.failed.json").read_text())
     assert [a["attempt"] for a in failed["attempts"]] == [1, 2]
