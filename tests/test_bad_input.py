@@ -96,6 +96,14 @@ def files(tmp_path):
     paths["corrupt"].write_text('{"table": {"file": "x.parquet"')
     paths["pickled"].write_bytes(pickle.dumps(_Crafted(tmp_path / "EXECUTED")))
     paths["garbage"].write_bytes(b"no journal at all")
+    paths.update(study=tmp_path / "study.toml", typo=tmp_path / "typo.toml",
+                 not_toml=tmp_path / "not.toml", damaged=tmp_path / "damaged")
+    paths["study"].write_text('name = "ok"\nseeds = 1\n[[models]]\nmodel = "triangular"\n'
+                              'W = 8\nz = 3.3\n')
+    paths["typo"].write_text('name = "a"\nseeds = 1\nmodles = []\n')
+    paths["not_toml"].write_text("name = \n")
+    paths["damaged"].mkdir()
+    (paths["damaged"] / "store.json").write_text("{bad")
     job = SampleJob("triangular", {"W": 8, "z": 3.3, "seed": 1},
                     protocol=preset("fast").protocol, minimizer=preset("fast").minimizer)
     meta = {"network": {"model": "triangular", "W": 8, "z": 3.3, "seed": 1},
@@ -190,6 +198,21 @@ CLI = {
     "draw suffix": ("draw {net} -o {folder}/f.docx", "f.docx must end in .png"),
     "movie suffix": ("movie {record} -o {folder}/m.avi", "m.avi must end in .mp4, .gif"),
     "report source": ("report {missing} -o {folder}/r", "no such file or folder"),
+    "report of an empty store": ("report {damaged} -o {folder}/r",
+                                 "source: {damaged} holds no finished record"),
+    "study setting": ("study plan {typo}", "typo.toml: modles: is not a study setting"),
+    "study not TOML": ("study plan {not_toml}", "not.toml is not valid TOML"),
+    "study workers": ("study run {study} --workers 0 -o {folder}/s", "--workers must be > 0"),
+    "study threads": ("study run {study} --threads-per-worker 0 -o {folder}/s",
+                      "--threads-per-worker must be > 0"),
+    "store is a file": ("study run {study} -o {a_file}", "store: {a_file} is a file"),
+    "not a store": ("study status {folder}", "{folder}: not a study store (no store.json"),
+    "damaged store": ("study status {damaged}",
+                      "damaged/store.json: not a readable study store file"),
+    "table of nothing": ("study table {missing} -o {folder}/t.parquet",
+                         "missing.data: no such record or folder"),
+    "calibrate a non-store": ("study calibrate {folder} -o {folder}/c.csv",
+                              "not a study store"),
 }
 
 

@@ -112,10 +112,23 @@ def comparison(a: Results, est: dict[str, Estimate]) -> list[dict]:
     return rows
 
 
-def summarize(a: Results, opt: Options, digest: str, figures: list[str]) -> dict:
-    """The content of ``summary.json``."""
+def provenance(table: pd.DataFrame) -> dict[str, Any]:
+    """What the table cost and which code made it: ``samples`` (model, W, seed and the
+    statepoint where known), ``cpu_hours`` (the states' CPU seconds summed; NaN without a
+    ``cpu_seconds`` column) and ``code`` (the lmpfiber code digests, sorted)."""
+    keys = [k for k in ("statepoint", "model", "W", "z", "kappa", "seed") if k in table]
+    cpu = table["cpu_seconds"].sum() / 3600 if "cpu_seconds" in table else math.nan
+    code = sorted(map(str, table["code"].dropna().unique())) if "code" in table else []
+    return {"samples": int(len(table[keys].drop_duplicates())), "cpu_hours": float(cpu),
+            "code": code}
+
+
+def summarize(a: Results, opt: Options, digest: str, figures: list[str],
+              cost: dict[str, Any] | None = None) -> dict:
+    """The content of ``summary.json`` (``cost``: :func:`provenance` of the table)."""
     est = estimates(a)
     s: dict[str, Any] = {"system": a.system, "systems": a.systems, "table_digest": digest,
+                         "provenance": cost or {},
                          "bootstrap": {"n_resamples": opt.n_bootstrap, "seed": opt.seed},
                          "options": {"nu": opt.nu, "collapse_range": list(opt.collapse_range),
                                      "coarse": opt.coarse, "off_critical": opt.off_critical}}
@@ -189,7 +202,7 @@ def report(source: str | os.PathLike | pd.DataFrame, out: str | os.PathLike,
     for stem, fig in draw_figures(a):
         save(fig, folder, stem, opt.formats)
         figures.append(stem)
-    summary = summarize(a, opt, table_digest(table), figures)
+    summary = summarize(a, opt, table_digest(table), figures, provenance(table))
     text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
     write_text_atomic(folder / "summary.json", text)
     write_text_atomic(folder / "report.md", markdown(summary))

@@ -52,12 +52,15 @@ NOT_FROM_TABLE = ("Figs. 1 (a schematic), A1 (network pictures: `lmpfiber draw`)
 
 
 def pm(value, error) -> str:
-    """``value ± error``, the error to two significant digits (``—`` for a missing value)."""
+    """``value ± error``, the error to two significant digits (``—`` for a missing value;
+    both in exponent notation when the error is below 1e-6)."""
     if value is None or not math.isfinite(value):
         return "—"
     if error is None or not math.isfinite(error) or error <= 0:
         return f"{value:.4g}"
     digits = max(0, 1 - int(math.floor(math.log10(error))))
+    if digits > 6:  # an error far below the value's scale: two significant digits each
+        return f"{value:.2g} ± {error:.2g}"
     return f"{value:.{digits}f} ± {error:.{digits}f}"
 
 
@@ -165,6 +168,18 @@ PARAGRAPHS: dict[str, tuple[str, Callable[[dict], str]]] = {
 }
 
 
+def _cost(p: dict) -> list[str]:
+    """The provenance sentence (and a blank line), or nothing for a table without one."""
+    if not p:
+        return []
+    hours = p["cpu_hours"]
+    known = hours is not None and math.isfinite(hours)
+    cpu = f"{hours:.3g} CPU hours" if known else "CPU time unknown"
+    code = ", ".join(p["code"]) or "unknown"
+    return [f"{p['samples']} samples, {cpu} (the states' relaxations and observables); "
+            f"lmpfiber code {code}.", ""]
+
+
 def markdown(s: dict) -> str:
     """The whole ``report.md`` from the summary ``s``."""
     sys_ = s["system"]
@@ -174,6 +189,7 @@ def markdown(s: dict) -> str:
              f"sizes W: {sizes}. Table digest {s['table_digest']}. Errors: bootstrap over "
              f"seeds within each W ({s['bootstrap']['n_resamples']} resamples, seed "
              f"{s['bootstrap']['seed']}); nu {NU_SOURCE[s['nu_source']]}.", "",
+             *_cost(s.get("provenance", {})),
              "## Critical point by size", "", by_size_table(s), "",
              "## Fitted values", "", values_table(s), "",
              "The paper's f error is the standard deviation of its samples (Fig. 8b); ours are "

@@ -56,6 +56,8 @@ def load_table(source: str | os.PathLike | pd.DataFrame) -> pd.DataFrame:
         table = source.copy()
     else:
         table = _read(Path(source))
+    if table.empty and not len(table.columns):
+        raise DataFileError(f"source: {source} holds no finished record")
     absent = [c for c in REQUIRED if c not in table.columns]
     if absent:
         raise DataFileError(f"source: the table lacks the column(s) {', '.join(absent)} "

@@ -32,7 +32,7 @@ from typing import Any
 
 from .. import __version__
 from ..errors import DataFileError, ParameterError
-from ..io.atomic import write_text_atomic
+from ..io.atomic import check_output, write_text_atomic
 from ..records import finished_records
 from ..records.catalog import STATEPOINT_FILE
 from .claims import STALE_AFTER, is_stale, read_owner
@@ -102,6 +102,7 @@ class Store:
     def prepare(self, study: Study) -> None:
         """Make the store (if new), keep a copy of the study file and write or check every
         statepoint's ``statepoint.json``."""
+        check_output(self.root, "store", folder=True)
         if self.root.exists() and any(self.root.iterdir()) and not (
                 self.root / STORE_FILE).is_file():
             raise ParameterError("store", f"{self.root} is a folder with files but not a "

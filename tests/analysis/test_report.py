@@ -122,3 +122,30 @@ def test_a_connectivity_scan_gives_figs_6_and_A3(tmp_path):
         assert r["abs_gamma_c_mean"] == pytest.approx(part["gamma_c"].mean())
         assert r["K_c_mean"] == pytest.approx(part["K_c"].mean())
     assert any("3 systems" in n for n in s["notes"])
+
+
+def test_the_report_states_the_cost_and_code_of_its_table(tmp_path):
+    """provenance: samples counted by (model, W, z, kappa, seed), the states' CPU seconds
+    summed, the code digests; report.md says so; a table without them says 'unknown'."""
+    table = central_ensemble((16, 32), 3, seed=5)
+    table["cpu_seconds"] = 0.5
+    table["code"] = np.where(table["W"] == 16, "bbb", "aaa")
+    s = report(table, tmp_path / "a", Options(n_bootstrap=4, formats=("png",)))
+    samples = table.groupby(["W", "seed"]).ngroups
+    assert s["provenance"] == {"samples": samples, "cpu_hours": pytest.approx(
+        0.5 * len(table) / 3600, rel=1e-12), "code": ["aaa", "bbb"]}
+    text = (tmp_path / "a" / "report.md").read_text()
+    assert f"{samples} samples, {0.5 * len(table) / 3600:.3g} CPU hours" in text
+    assert "lmpfiber code aaa, bbb." in text
+    bare = report(table.drop(columns=["cpu_seconds", "code"]), tmp_path / "b",
+                  Options(n_bootstrap=4, formats=("png",)))
+    assert bare["provenance"]["code"] == [] and bare["provenance"]["cpu_hours"] is None
+    assert "CPU time unknown" in (tmp_path / "b" / "report.md").read_text()
+
+
+@pytest.mark.parametrize("value, error, text", [
+    (0.8951, 0.0132, "0.895 ± 0.013"), (1.25, 0.5, "1.25 ± 0.50"), (12.0, 3.0, "12.0 ± 3.0"),
+    (-2.2e-16, 1.1e-16, "-2.2e-16 ± 1.1e-16"), (0.5, None, "0.5"), (None, 0.1, "—"),
+    (math.nan, 0.1, "—"), (0.25, 0.0, "0.25")])
+def test_values_are_written_with_the_digits_their_error_allows(value, error, text):
+    assert pm(value, error) == text
