@@ -5,6 +5,17 @@ periodic box Lx = W, Ly = W sqrt(3)/2; node (i, j), index j W + i, is at
 x = i + (j mod 2)/2, y = j sqrt(3)/2. Fibers are the straight lattice lines along 0, 60 and 120
 degrees, deposited as fibers of W bonds: a horizontal line closes after W bonds (one fiber, a
 ring), an inclined line only after 2W bonds and holds two fibers of W consecutive bonds.
+
+The full lattice has 3W fibers, 3W^2 bonds and z = 6; every bond carries a fiber id. Each
+inclined line is split into its two fibers at a random offset; phantomization never detaches
+a line at one of its fiber ends. After the cut, :func:`dilute` brings the network to ``z``
+and :func:`prune_dangling` removes dangling bonds, so the target z is reached within one
+bond after pruning (|z_final - z| <= 2 / N_final). Rest lengths are the built bond lengths
+(stress free).
+
+Phantomization: at every node one of the three crossing lattice lines is detached at random;
+its two bonds at the node merge into one straight bond skipping the node (rest length 2, 3,
+... for chains of detachments).
 """
 
 from __future__ import annotations
@@ -17,6 +28,8 @@ from .dilution import dilute, prune_dangling
 from .registry import Option, register
 
 _SQRT3_2 = np.sqrt(3.0) / 2.0
+#: Peak memory of generation per lattice site (bytes; measured: 1.5 kB at W = 200 and 400).
+BYTES_PER_SITE = 2000.0
 
 
 def _check_w(W: int) -> int:
@@ -52,30 +65,41 @@ def _lattice_lines(W: int) -> list[tuple[int, np.ndarray]]:
           Option("cut", "triangular: keep system-spanning fibers", None, flag="--no-cut",
                  invert=True),
           Option("phantom", "triangular: phantomize (z <= 4)", None),
-          summary="diluted (or phantomized) triangular lattice of straight fibers")
+          Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
+                                "order; the final z lies above the target)", None),
+          summary="diluted (or phantomized) triangular lattice of straight fibers",
+          memory=lambda p: BYTES_PER_SITE * p["W"] ** 2)
 def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
-               phantom: bool = False) -> Network:
+               phantom: bool = False, prune_after: bool = False) -> Network:
     """Triangular fiber network of W x W nodes, optionally phantomized, cut and diluted.
 
-    W        even integer >= 4: lattice size (box Lx = W, Ly = W sqrt(3)/2, spacing 1)
-    z        target connectivity, in (0, z_max] with z_max the connectivity after
-             phantomization and cutting; None keeps the undiluted network
-    seed     seed of ``np.random.default_rng``; the same arguments give an identical network
-    cut      remove one random bond from every fiber (avoids system-spanning fibers)
-    phantom  at every node detach one of the three crossing lattice lines at random: its two
-             bonds at the node merge into one straight bond skipping the node (rest length 2,
-             3, ... for chains of detachments), so the full phantomized lattice has z = 4
+    Parameters
+    ----------
+    W : int
+        Lattice size, even, >= 4: box Lx = W, Ly = W sqrt(3)/2, lattice spacing 1.
+    seed : int
+        Seed of ``np.random.default_rng``; the same arguments give an identical network.
+    z : float, optional
+        Target connectivity 2 Nb / N in (0, z_max], z_max the connectivity after
+        phantomization and cutting; None keeps the undiluted network.
+    cut : bool
+        Remove one random bond from every fiber (no system-spanning fibers; default True).
+    phantom : bool
+        At every node detach one of the three crossing lattice lines at random (module
+        docstring); the full phantomized lattice has z = 4.
+    prune_after : bool
+        Cut bonds until z, then prune the dangling bonds (the paper's order, :func:`dilute`);
+        default False: z is the connectivity after pruning.
 
-    The full lattice has 3W fibers, 3W^2 bonds and z = 6; every bond carries a fiber id. Each
-    inclined line is split into its two fibers at a random offset; phantomization never detaches
-    a line at one of its fiber ends. After the cut, :func:`dilute` brings the network to ``z``
-    and :func:`prune_dangling` removes dangling bonds, so the target z is reached within one
-    bond after pruning (|z_final - z| <= 2 / N_final). Rest lengths are the built bond lengths
-    (stress free).
+    Returns
+    -------
+    Network
 
-    Raises :class:`ParameterError` for a bad W or z, or (name ``"W"``) if phantomization
-    chains a bond spanning half a box period (minimum-image limit, about W/2 lattice
-    spacings): this is common at W <= 12 and rare from W = 20 on.
+    Raises
+    ------
+    ParameterError
+        A bad W or z, or (name ``"W"``) phantomization chaining a bond over half a box period
+        (about W/2 lattice spacings): common at W <= 12, rare from W = 20 on.
     """
     W = _check_w(W)
     rng = np.random.default_rng(seed)
@@ -90,10 +114,7 @@ def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
         detached = weight.argmax(axis=1)
     bonds, rest, fibers = _bonds(lines, line_fibers, detached, W)
     if cut:
-        first = np.lexsort((rng.random(len(fibers)), fibers))
-        is_first = np.r_[True, fibers[first][1:] != fibers[first][:-1]]
-        keep = np.ones(len(fibers), dtype=bool)
-        keep[first[is_first]] = False
+        keep = _one_cut_per_fiber(fibers, rng)
         bonds, rest, fibers = bonds[keep], rest[keep], fibers[keep]
     box = Box((float(W), W * _SQRT3_2))
     i, j = np.arange(n) % W, np.arange(n) // W
@@ -105,7 +126,7 @@ def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,
                                   f"the minimum-image convention cannot hold ({exc}); use a "
                                   f"larger W than {W} or another seed") from None
     if z is not None:
-        network = dilute(network, z=z, rng=rng)
+        network = dilute(network, z=z, rng=rng, prune_after=prune_after)
     return prune_dangling(network)
 
 
@@ -143,3 +164,12 @@ def _bonds(lines: list[tuple[int, np.ndarray]], line_fibers: list[np.ndarray],
         rest.append((nxt - kept - 1) % len(path) + 1.0)
         fibers.append(fib[kept])
     return np.concatenate(bonds), np.concatenate(rest), np.concatenate(fibers)
+
+
+def _one_cut_per_fiber(fibers: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Mask of the bonds kept when one random bond of every fiber is cut."""
+    first = np.lexsort((rng.random(len(fibers)), fibers))
+    is_first = np.r_[True, fibers[first][1:] != fibers[first][:-1]]
+    keep = np.ones(len(fibers), dtype=bool)
+    keep[first[is_first]] = False
+    return keep
