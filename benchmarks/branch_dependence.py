@@ -1,4 +1,4 @@
-"""gamma_c and K_c on three floppy branches of the same networks, and the fold against the bisection.
+"""gamma_c and K_c on three floppy branches of the same networks, the folds against the bisection.
 
     python benchmarks/branch_dependence.py run --W 20 36 50 --seeds $(seq 1 20)
     python benchmarks/branch_dependence.py table   # writes benchmarks/results/branch_dependence.md
@@ -16,9 +16,11 @@ Positive shear, triangular z = 3.3, paper preset. Per network:
 
 Each fold gives gamma* and K_c = e*^T K e* / V (:mod:`lmpfiber.solvers.critical_state`);
 gamma_threshold = gamma* + threshold / K_c is what the bisection measures on the same branch.
-``table`` gives per size the mean and spread of gamma_c and K_c on each branch, the branch
-differences, and the two-sample KS test (scipy.stats.ks_2samp) of the fold against the
-bisection on the FIRE branch.
+``table`` gives per size and branch the differences of gamma_thr from the bisection's gamma_c
+(mean, spread, how many networks differ), <K_c>, the two-sample KS tests
+(scipy.stats.ks_2samp) and the mean differences in standard errors of gamma_c and K_c
+against the bisection's, and the continuation's cost. A fold that does not converge is kept
+as ``{"error": ...}`` and counted.
 """
 
 from __future__ import annotations
@@ -117,7 +119,7 @@ def _reference_row(W: int, rs: list[dict]) -> str:
     K = np.array([r["fire_bisection"]["K_c"] for r in rs])
     return (f"| {W} | bisection (FIRE, the reference) | {len(rs)} | <gamma_c> {g.mean():.5f} "
             f"(std {g.std(ddof=1):.5f}, SE {g.std(ddof=1) / np.sqrt(len(g)):.5f}) | - | "
-            f"{K.mean():.4f} (std {K.std(ddof=1):.4f}) | - | - |")
+            f"{K.mean():.4f} (std {K.std(ddof=1):.4f}) | - | - | - | - |")
 
 
 def _branch_row(W: int, rs: list[dict], key: str) -> str | None:
@@ -137,12 +139,15 @@ def _branch_row(W: int, rs: list[dict], key: str) -> str | None:
     se = [abs(a.mean() - b.mean()) / (b.std(ddof=1) / np.sqrt(len(b))) for a, b in
           ((g, gb), (K, Kb))]
     unstable = sum(not r[key]["stable"] for r in have)
+    steps = [r[key]["steps"] for r in have]
+    cpu = [r[key]["cpu"] for r in rs if key in r]
     count = f"{len(have)}" + (f" (+{failed} not converged)" if failed else "") + (
         f", {unstable} unstable" if unstable else "")
     return (f"| {W} | {BRANCHES[key]} | {count} | {d.mean():+.1e} (std {d.std(ddof=1):.1e}, "
             f"min {d.min():+.1e}, max {d.max():+.1e}) | {int((abs(d) > 1e-6).sum())} | "
             f"{K.mean():.4f} against {Kb.mean():.4f} ({K.mean() / Kb.mean() - 1:+.1%}) | "
-            f"{p[0]:.3f}, {p[1]:.3f} | {se[0]:.2f}, {se[1]:.2f} |")
+            f"{p[0]:.3f}, {p[1]:.3f} | {se[0]:.2f}, {se[1]:.2f} | "
+            f"{np.median(steps):.0f} ({max(steps)}) | {np.median(cpu):.1f} ({max(cpu):.1f}) |")
 
 
 def _network_row(r: dict) -> str:
@@ -163,10 +168,12 @@ def table(_: argparse.Namespace) -> None:
              "differ by more than 1e-6; <K_c> of the folds (e*^T K e* / V) against the "
              "bisection's (its sweep) on the same networks; KS: scipy.stats.ks_2samp p-values "
              "of the branch's gamma_thr and K_c against the bisection's; |mean difference| / "
-             "SE: over the bisection's standard error on the same networks.", "",
+             "SE: over the bisection's standard error on the same networks; the fold's "
+             "continuation steps and CPU (process time; the machine shared).", "",
              "| W | branch | networks | gamma_thr - gamma_c(bisection): mean (std, min, max) "
-             "| off by > 1e-6 | <K_c> | KS p (gamma_c, K_c) | mean diff / SE (gamma_c, K_c) |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| off by > 1e-6 | <K_c> | KS p (gamma_c, K_c) | mean diff / SE (gamma_c, K_c) | "
+             "continuation steps: median (max) | fold CPU (s, failed ones too): median (max) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for W in sorted({r["W"] for r in runs}):
         rs = [r for r in runs if r["W"] == W]
         lines.append(_reference_row(W, rs))

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import pickle
 import time
 from pathlib import Path
 
@@ -23,18 +22,13 @@ from lmpfiber.io.atomic import write_text_atomic
 from lmpfiber.models import triangular
 from lmpfiber.observables.forces import participation
 from lmpfiber.protocol import critical_strain, preset
+from lmpfiber.records import read_journal
 from lmpfiber.solvers.critical_state import find_fold
 
 
 def journal_entries(path: Path) -> list[dict]:
-    entries = []
-    with open(path, "rb") as f:
-        pickle.load(f)  # header
-        while True:
-            try:
-                entries.append(pickle.load(f))
-            except EOFError:
-                return entries
+    """The entries of a bisection run's journal (its header left out)."""
+    return read_journal(path)[1]
 
 
 def same_state_comparison(net, journal: Path, direction: int, threshold: float) -> dict:
@@ -91,7 +85,7 @@ def _pairs(by: dict, W: int) -> tuple[list[int], list[tuple[dict, dict]]]:
 
 
 def _cost_row(W: int, n: int, seeds: list[int], pairs: list, exps: dict) -> str:
-    """CPU per sample of both methods, their ratio and the gamma_c and K_c differences."""
+    """CPU per sample of both methods and their ratio."""
     failed = sum("fold_error" in f for _, f in pairs)
     pairs = [(b, f) for b, f in pairs if "fold_error" not in f]
     cpu = {m: 2 * float(np.mean([p[i]["cpu"] for p in pairs]))
@@ -99,15 +93,32 @@ def _cost_row(W: int, n: int, seeds: list[int], pairs: list, exps: dict) -> str:
     for m in cpu:
         exps[m][0].append(n)
         exps[m][1].append(cpu[m])
-    dthr = max(abs(f["fold_gamma_threshold"] - b["gamma_c"]) for b, f in pairs)
-    dlo = max(abs(f.get("lo_gamma_fold", np.nan) - f["fold_gamma_fold"]) for b, f in pairs)
-    dk = max(abs(f["K_c"] / b["K_c"] - 1) for b, f in pairs)
     stable = f"{sum(bool(f['fold_stable']) for _, f in pairs)}" + (
         f" ({failed} not converged: bisection)" if failed else "")
     load = np.mean([r["load_start"][0] for p in pairs for r in p])
     return (f"| {W} | {n} | {','.join(map(str, seeds))} | {cpu['bisection']:.1f} | "
-            f"{cpu['fold']:.1f} | {cpu['bisection'] / cpu['fold']:.1f} | {dthr:.2e} | "
-            f"{dlo:.2e} | {dk:.2e} | {stable}/{len(pairs) + failed} | {load:.1f} |")
+            f"{cpu['fold']:.1f} | {cpu['bisection'] / cpu['fold']:.1f} | "
+            f"{stable}/{len(pairs) + failed} | {load:.1f} |")
+
+
+def _agreement_row(W: int, pairs: list) -> str:
+    """The fold against the bisection: from the bisection's final floppy state (``lo``), and
+    from the bracketing state where it ends on the bisection's branch (gamma*, K_c, tensions)."""
+    pairs = [(b, f) for b, f in pairs if "fold_error" not in f]
+    lo = max(abs(f["lo_gamma_threshold"] - b["gamma_c"]) for b, f in pairs)
+    raw = max(abs(f["lo_gamma_fold"] - b["gamma_c"]) for b, f in pairs)
+    same = [(b, f) for b, f in pairs if abs(f["fold_gamma_fold"] - f["lo_gamma_fold"]) < 1e-9]
+    other = [f"seed {b['seed']} {b['direction']:+d}: "
+             f"{f['fold_gamma_threshold'] - b['gamma_c']:+.1e}" for b, f in pairs
+             if (b, f) not in same]
+    thr = max(abs(f["fold_gamma_threshold"] - b["gamma_c"]) for b, f in same)
+    k_fold = max(abs(f["fold_K_fold"] / b["K_c"] - 1) for b, f in same)
+    k_sweep = max(abs(f["K_c"] / b["K_c"] - 1) for b, f in same)
+    corr = min(f["tension_correlation"] for _, f in same)
+    psi = max(abs(f["psi_fold"] - f["psi_protocol"]) for _, f in same)
+    return (f"| {W} | {len(pairs)} | {lo:.2e} | {raw:.2e} | {len(same)}/{len(pairs)} | "
+            f"{thr:.2e} | {k_fold:.1e} | {k_sweep:.1e} | {corr:.7f} | {psi:.4f} | "
+            f"{', '.join(other) or '-'} |")
 
 
 def _phase_row(W: int, n: int, pairs: list, exps: dict) -> str:
@@ -119,9 +130,12 @@ def _phase_row(W: int, n: int, pairs: list, exps: dict) -> str:
         exps[key][0].append(n)
         exps[key][1].append(mean[i, phase])
     steps = [f["fold_steps"] for _, f in pairs]
+    per_step = sum(f["fold_cpu_seconds"] for _, f in pairs) / sum(steps)
+    factorizations = sum(f["fold_factorizations"] for _, f in pairs) / sum(steps)
     return (f"| {W} | {len(pairs)} | {mean[0, 'bracketing']:.1f} | {mean[0, 'bisection']:.1f} "
             f"| {mean[0, 'sweep']:.1f} | {mean[1, 'bracketing']:.1f} | {mean[1, 'fold']:.1f} | "
-            f"{mean[1, 'sweep']:.1f} | {np.mean(steps):.0f} ({min(steps)} .. {max(steps)}) |")
+            f"{mean[1, 'sweep']:.1f} | {np.mean(steps):.0f} ({min(steps)} .. {max(steps)}) | "
+            f"{1e3 * per_step:.1f} | {factorizations:.1f} |")
 
 
 HEADER = ["# CPU of gamma_c: bisection against the fold search", "",
@@ -131,9 +145,19 @@ HEADER = ["# CPU of gamma_c: bisection against the fold search", "",
           "2-core machine (load averages in the JSON files); per sample = both directions, "
           "over the seeds where both methods ran both directions.", "",
           "| W | N | seeds | bisection CPU/sample (s) | fold CPU/sample (s) | ratio | "
-          "max abs(gamma_thr - gamma_c(bis)) | max abs(gamma_fold(lo) - gamma_fold) | "
-          "max rel. K_c diff | stable folds | load (1-min avg, mean) |",
-          "|---|---|---|---|---|---|---|---|---|---|---|"]
+          "stable folds | load (1-min avg, mean) |", "|---|---|---|---|---|---|---|---|"]
+AGREEMENT = ["", "The fold against the bisection on the same runs: gamma_thr = gamma* + threshold "
+             "/ K_c; (lo) the fold continued from the bisection's final floppy state; the fold "
+             "from the bracketing state on the bisection's branch (its fold is the (lo) one "
+             "to 1e-9) and there the largest differences of gamma_thr, of K_fold = e*^T K e* / "
+             "V and of the sweep's K_c from the bisection's, the smallest correlation of the "
+             "tensions Dgamma K e* with the bisection's first sweep state's (gamma_c + 1e-6) "
+             "and the largest difference of their psi; the other directions' gamma_thr - "
+             "gamma_c (seed and direction):", "",
+             "| W | directions | (lo) max abs(gamma_thr - gamma_c) | (lo) max abs(gamma* - "
+             "gamma_c) | on the bisection's branch | max abs(gamma_thr - gamma_c) | max rel. "
+             "K_fold diff | max rel. K_c diff | min tension corr. | max psi diff | other "
+             "branch |", "|---|---|---|---|---|---|---|---|---|---|---|"]
 
 
 def _solo_rows(by: dict) -> list[str]:
@@ -154,18 +178,21 @@ def write_table(out: Path, target: Path) -> None:
     exps: dict[str, tuple[list, list]] = {k: ([], []) for k in (
         "bisection", "fold", "bisection search", "fold search")}
     lines = HEADER + [_cost_row(W, nodes[W], *_pairs(by, W), exps) for W in sizes]
+    lines += AGREEMENT + [_agreement_row(W, _pairs(by, W)[1]) for W in sizes]
     lines += ["", "Per direction, mean CPU (s) of each phase over the same runs (the sweep: the "
               "two K_c points; the fold phase includes the fold search and the engine's "
-              "relaxation of the fold state) and the fold search's continuation steps:", "",
+              "relaxation of the fold state), the fold search's continuation steps, and its CPU "
+              "and sparse factorizations per step (all of the fold search over all its steps):", "",
               "| W | directions | bisection: bracketing | bisection | sweep | fold: bracketing "
-              "| fold | sweep | continuation steps (min .. max) |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "| fold | sweep | continuation steps (min .. max) | fold search CPU per step (ms) "
+              "| factorizations per step |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     lines += [_phase_row(W, nodes[W], _pairs(by, W)[1], exps) for W in sizes]
     lines += ["", "Fold runs without a bisection run of the same sample here (CPU of one "
               "direction, its fold search's part, the fold's stability):", "",
               "| W | seed | direction | fold CPU (s) | of it the fold search (s) | continuation "
               "steps | gamma_c | K_c (sweep) | K_fold | stable | load |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"] + _solo_rows(by)
+              "|---|---|---|---|---|---|---|---|---|---|---|"] + (
+                  _solo_rows(by) or ["| none | | | | | | | | | | |"])
     lines += ["", "Cost exponents (least squares of log CPU on log N over the rows of the "
               "tables: CPU per sample, and the bisection and fold phases per direction, "
               "against N): " + ", ".join(f"{m} x = {_exponent(*exps[m]):.2f}"

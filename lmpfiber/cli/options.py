@@ -134,8 +134,9 @@ _PROTOCOL = {
                      "sweep points per decade; K_c comes from the first two"),
     "--settle": ("settle", settle_value, "declare a trial rigid once its stress has settled, "
                                          "factor in (0, 1); 'off': every trial converges"),
-    "--search": ("search", None, "placement of the trials in the bracket: midpoints, or "
-                                 "'interpolated' where the rigid branch crosses the threshold"),
+    "--search": ("search", None, "placement of the trials in the bracket: midpoints, "
+                                 "'interpolated' where the rigid branch crosses the threshold, "
+                                 "or 'fold': gamma_c as the end of the floppy branch"),
 }
 
 

@@ -52,10 +52,13 @@ def sample_metadata(run: SampleRun, *, network: Network, model: dict[str, Any],
                     protocol: Protocol, engine: dict[str, Any]) -> dict[str, Any]:
     """Metadata of one sample: network (``model``: name and generator arguments incl. seed),
     protocol and engine settings (``engine``: name, minimizer, versions), per-direction gamma_c,
-    bracket, K_c, cost and force histogram at gamma_c+, versions, wall and CPU time (s)."""
+    bracket, K_c, cost and force histogram at gamma_c+, versions, wall and CPU time (s) per
+    phase (with ``fold``, the fold search's rows, where a direction used it)."""
     hist = {f"{d:+d}": {"edges": e, "density": p} for d, (e, p) in run.histograms.items()}
-    seconds, cpu = ({phase: sum(getattr(c, key)[phase] for c in run.critical.values())
-                     for phase in PHASES} for key in ("seconds", "cpu_seconds"))
+    phases = PHASES + tuple(p for p in ("fold",) if any(p in c.cpu_seconds
+                                                        for c in run.critical.values()))
+    seconds, cpu = ({phase: sum(getattr(c, key).get(phase, 0.0) for c in run.critical.values())
+                     for phase in phases} for key in ("seconds", "cpu_seconds"))
     return {
         "network": _network_entry(network, model),
         "protocol": asdict(protocol),

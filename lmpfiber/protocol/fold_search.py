@@ -56,7 +56,8 @@ def refine_fold(runner: Runner, b: Bracket) -> dict[str, Any]:
     :func:`fold_summary`."""
     if float(runner.engine.kappa) != 0:
         raise ParameterError("search", "'fold' needs a central-force engine (kappa = 0): the "
-                             f"floppy manifold has no bending; got kappa = {runner.engine.kappa!r}")
+                             "floppy manifold has no bending; got kappa = "
+                             f"{runner.engine.kappa!r}")
     t0, c0 = time.perf_counter(), time.process_time()
     start = b.floppy
     runner.engine.restore_state(start)

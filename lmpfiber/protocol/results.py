@@ -40,8 +40,9 @@ class CriticalStrain:
     search          the definition of gamma_c used: the protocol's ``search`` (bisection,
                     interpolated: the bracket's midpoint; fold: the fold strain gamma*, with
                     gamma_lo = gamma_hi = gamma*)
-    fold            search "fold": what the fold says (:func:`~lmpfiber.protocol.fold_search.fold_summary`:
-                    gamma_fold, gamma_threshold, K_fold, stable, residuals, cost); where the
+    fold            search "fold": what the fold says
+                    (:func:`~lmpfiber.protocol.fold_search.fold_summary`: gamma_fold,
+                    gamma_threshold, K_fold, stable, residuals, cost); where the
                     fold search did not converge {"error": message} and search "bisection"
                     (the bisection found gamma_c); else None
     """

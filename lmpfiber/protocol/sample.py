@@ -30,8 +30,9 @@ from .excess_sweep import critical_modulus, mark_excess, modulus, sides, sweep_f
 def one_direction(runner: Runner, direction: int, excess: np.ndarray, enough: int | None = None
                   ) -> tuple[CriticalStrain, np.ndarray | None]:
     """Bracket, refine (or find the fold: ``search="fold"``; where the fold search does not
-    converge, the bisection, with the error in ``CriticalStrain.fold``) and sweep one direction from the current (gamma = 0) state; the
-    sweep stops early once ``enough`` of its states converged (None: all of ``excess``).
+    converge, the bisection, with the error in ``CriticalStrain.fold``) and sweep one
+    direction from the current (gamma = 0) state; the sweep stops early once ``enough`` of
+    its states converged (None: all of ``excess``).
     Returns the result and the bond tensions at the first converged sweep point
     (gamma_c+)."""
     first_row = len(runner.rows)
