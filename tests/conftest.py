@@ -30,3 +30,20 @@ def diluted12():
 def diluted8():
     """Triangular, W = 8, cut, diluted to z = 3.3 (seed 6): rigid from gamma ~ 0.3."""
     return triangular(W=8, z=3.3, seed=6)
+
+
+@pytest.fixture
+def saved_figures(monkeypatch):
+    """The matplotlib figures saved during a test, in order (the files are still written), so
+    that a test reads the plotted data, scales and labels instead of the PNG."""
+    from matplotlib.figure import Figure
+
+    figures = []
+    real_savefig = Figure.savefig
+
+    def savefig(self, *args, **kwargs):
+        figures.append(self)
+        return real_savefig(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    return figures

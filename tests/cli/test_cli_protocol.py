@@ -66,7 +66,7 @@ def test_critical_journal_replays_a_finished_run(data, tmp_path, capsys):
     assert "journal:" in capsys.readouterr().err
 
 
-def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys):
+def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys, saved_figures):
     argv = ["sample", "triangular", "--W", "8", "--z", "3.3", "--seed", "5", *FAST, *SWEEP,
             "-q", "-o", str(tmp_path / "runs")]
     assert main(argv) == 0
@@ -97,9 +97,21 @@ def test_sample_writes_record_skips_it_and_plots(tmp_path, capsys):
     png = tmp_path / "fig.png"
     assert main(["plot", str(path), "-o", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (fig,) = saved_figures  # the plotted data: this record's sweeps and gamma_c
+    left, right = fig.axes[:2]
+    table = read_record(path).table
+    for n, d in enumerate((1, -1)):
+        rows = table[(table["direction"] == d) & (table["phase"] == "sweep")]
+        energy, sigma, modulus = left.lines[3 * n: 3 * n + 3]
+        np.testing.assert_array_equal(energy.get_xdata(), rows["excess"])
+        np.testing.assert_array_equal(energy.get_ydata(), rows["energy"].abs())
+        np.testing.assert_array_equal(sigma.get_ydata(), rows["sigma_xy"].abs())
+        np.testing.assert_array_equal(modulus.get_ydata(), rows["K"].abs())
+        gamma_c = read_record(path).metadata["critical"][f"{d:+d}"]["gamma_c"]
+        np.testing.assert_array_equal(right.lines[2 * n + 1].get_xdata(), [abs(gamma_c)] * 2)
 
 
-def test_bending_sample_record_and_figure(tmp_path, capsys):
+def test_bending_sample_record_and_figure(tmp_path, capsys, saved_figures):
     argv = ["sample", "triangular", "--W", "8", "--z", "3.3", "--seed", "5", *FAST, *SWEEP,
             "-q", "-o", str(tmp_path)]
     assert main(argv) == 0 and main(argv + ["--kappa", "1e-4"]) == 0
@@ -131,6 +143,16 @@ def test_bending_sample_record_and_figure(tmp_path, capsys):
     assert main(["plot", str(path), str(tmp_path / "triangular_W8_z3.3_seed5.json"),
                  "-o", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (fig,) = saved_figures  # K of the bending record on both sides, the central one above
+    below, above = fig.axes[:2]
+    assert len(below.lines) == 2 and len(above.lines) == 4
+    for d, line in zip((1, -1), below.lines):
+        rows = t[(t["direction"] == d) & (t["phase"] == "below")]
+        np.testing.assert_array_equal(line.get_xdata(), rows["excess"].abs()[::-1])
+        np.testing.assert_array_equal(line.get_ydata(), rows["K"].where(rows["K"] > 0)[::-1])
+    sweep = central.table[(central.table["direction"] == 1) & (central.table["phase"] == "sweep")]
+    np.testing.assert_array_equal(above.lines[0].get_ydata(), sweep["K"])
+    assert above.lines[0].get_color() == "black"
     other = tmp_path / "other.json"
     write_record(other, t, {**meta, "network": {**meta["network"], "seed": 6}})
     capsys.readouterr()
