@@ -3,7 +3,6 @@ short-segment merging."""
 
 from __future__ import annotations
 
-import time
 import warnings
 
 import numpy as np
@@ -143,10 +142,9 @@ def test_default_length_gives_one_crosslink_per_unit_area():
     assert len(pairs) / W ** 2 == pytest.approx(1.0, abs=0.05)
 
 
-def test_large_network_is_fast():
-    start = time.perf_counter()
+def test_large_network_reaches_the_target_z():
+    """(Its generation time is measured by benchmarks/generation_time.py.)"""
     net = mikado(W=100, seed=0, z=3.3)
-    assert time.perf_counter() - start < 10  # typically ~0.1 s
     assert abs(net.z_crosslinks - 3.3) <= 2 / (net.degree() >= 3).sum()
 
 

@@ -1,7 +1,6 @@
 """Tests of the network generators: triangular lattice, phantomization, cutting, dilution,
 fiber-chain merging."""
 
-import time
 
 import numpy as np
 import pytest
@@ -88,11 +87,10 @@ def test_diluted_reaches_target(W, phantom, seed):
 
 
 def test_dilution_large_network():
-    start = time.perf_counter()
+    """(Its generation time is measured by benchmarks/generation_time.py.)"""
     net = triangular(W=100, z=3.3, seed=1)
-    elapsed = time.perf_counter() - start
     assert abs(net.z - 3.3) <= 2 / net.n_nodes
-    assert elapsed < 30  # sanity only; typically ~0.1 s
+    assert net.degree().min() >= 2
 
 
 def test_reproducible():

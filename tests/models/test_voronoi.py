@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -57,10 +55,9 @@ def test_mean_edge_length_of_poisson_voronoi():
     assert lengths.mean() == pytest.approx(2 / (3 * np.sqrt(0.5)), rel=0.02)
 
 
-def test_large_network_is_fast():
-    start = time.perf_counter()
+def test_large_network_reaches_the_target_z():
+    """(Its generation time is measured by benchmarks/generation_time.py.)"""
     net = voronoi(W=100, seed=0, z=2.6)
-    assert time.perf_counter() - start < 15  # typically ~1 s
     assert abs(net.z - 2.6) <= 2 / net.n_nodes
 
 
