@@ -51,6 +51,7 @@ def test_stress_is_minus_pressure():
     p = [1.0, -2.0, 0.0, 0.5, -0.25, 3]
     np.testing.assert_array_equal(c.stress_from_pressure(p), [-1.0, 2.0, 0.0, -0.5, 0.25, -3.0])
     assert c.stress_from_pressure(p).dtype == float
+    assert c.stress_from_pressure([1, 2, 3, 4, 5, 6]).dtype == float  # integers too
 
 
 def test_connectivity():

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -47,6 +49,9 @@ def test_box_normalizes_its_fields():
     assert Box((2, 3, 4), [1, 0, 0], [1, 2, 3]).origin == (1.0, 2.0, 3.0)
     assert Box((2, 3)) == Box((2.0, 3.0), (0.0, 0.0, 0.0), (0.0, 0.0))
     assert Box((2, 3, 4), (1, 0.5, 0)).tilts == (1.0, 0.5, 0.0)  # 3D tilts are all allowed
+    tilted = Box([2, 3], [1, 0, 0])  # lists become tuples of floats
+    assert tilted.tilts == (1.0, 0.0, 0.0) and all(type(v) is float for v in tilted.tilts)
+    assert type(tilted.lengths) is tuple and type(tilted.origin) is tuple
 
 
 # -- Box: geometry ------------------------------------------------------------------------------
@@ -141,9 +146,34 @@ def test_network_rejects_bad_input(args, message):
 def test_bonds_just_under_half_a_period_are_accepted():
     net = Network(POS, BOX, [[0, 1], [1, 2]], [1.0, 4.999])
     assert net.n_bonds == 2
+    # each bond's reach is its own: a long bond along the long axis of a flat box is fine
+    # beside short ones across it
+    Network([[1.0, 1.0], [10.0, 1.0], [1.0, 2.9]], Box((20.0, 4.0)), [[0, 1], [0, 2]],
+            [9.0, 1.9])
     # in the tilted box H = [[4, 2], [0, 4]] a bond along (1, 1) reaches l0 / (4 sqrt 2)
     # periods of b
     Network(POS, Box((4.0, 4.0), (2.0, 0.0, 0.0)), [[0, 2]], [2.0 ** 0.5 * 1.999])
+
+
+def test_coincident_nodes_are_no_half_period_bond():
+    """A bond whose nodes coincide (prestressed, l0 > 0) has no direction: its reach is 0,
+    computed without a division by its zero length."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        net = Network([[1.0, 1.0], [1.0, 1.0], [2.0, 1.0]], BOX, [[0, 1], [1, 2]], [0.5, 1.0])
+    assert net.bond_lengths()[0] == 0.0
+
+
+def test_integer_and_column_inputs_are_normalized():
+    """Integer coordinates, int32 node indices (another tool's table), float fiber ids and
+    (Nb, 1) columns of rest lengths and fiber ids are stored as the documented arrays."""
+    net = Network([[1, 1], [2, 1], [2, 2]], BOX, np.array([[0, 1], [1, 2]], dtype=np.int32),
+                  [[1.0], [1.0]], np.array([[3.0], [5.0]]))
+    assert net.positions.dtype == np.float64 and net.bonds.dtype == np.int64
+    assert net.rest_lengths.shape == (2,) and net.fibers.shape == (2,)
+    assert net.fibers.dtype == np.int64
+    np.testing.assert_array_equal(net.fibers, [3, 5])
+    assert Network(POS, BOX, [[0, 1]], [1.0], [2.0]).fibers.dtype == np.int64
 
 
 def test_network_stores_read_only_typed_arrays():
