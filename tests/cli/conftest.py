@@ -14,6 +14,15 @@ SAMPLE = ["sample", "triangular", "--W", "8", "--z", "3.3", "--seed", "5", "--dg
 
 
 @pytest.fixture(scope="session")
+def diluted_data(tmp_path_factory):
+    """The shared sample's network as a data file (``lmpfiber generate``)."""
+    path = tmp_path_factory.mktemp("diluted") / "net.data"
+    assert main(["generate", "triangular", "--W", "8", "--z", "3.3", "--seed", "5",
+                 "-o", str(path)]) == 0
+    return path
+
+
+@pytest.fixture(scope="session")
 def sample_args() -> list[str]:
     """``lmpfiber sample`` arguments of the shared sample, without ``-o``."""
     return list(SAMPLE)

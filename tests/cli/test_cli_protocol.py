@@ -26,11 +26,9 @@ def exit_code(argv: list[str]) -> int:
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory):
-    path = tmp_path_factory.mktemp("net") / "net.data"
-    assert main(["generate", "triangular", "--W", "8", "--z", "3.3", "--seed", "5",
-                 "-o", str(path)]) == 0
-    return path
+def data(diluted_data):
+    """triangular W = 8, z = 3.3, seed 5 (tests/cli/conftest.py)."""
+    return diluted_data
 
 
 def test_critical_prints_one_json_object(data, capsys):

@@ -19,16 +19,15 @@ G_TRIANGULAR = np.sqrt(3) / 4  # shear modulus of the full triangular lattice / 
 
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory):
+def files(tmp_path_factory, diluted_data):
     """Data files: the full lattice W = 8 (affine, sigma_xy = sqrt3/4 mu gamma), the same
     without lmpfiber's dimension comment (a planar file of another tool), a diluted lattice
     and a 3D packing."""
     folder = tmp_path_factory.mktemp("data")
-    paths = {name: folder / f"{name}.data" for name in ("full", "diluted", "packing3d")}
+    paths = {name: folder / f"{name}.data" for name in ("full", "packing3d")}
+    paths["diluted"] = diluted_data
     assert main(["generate", "triangular", "--W", "8", "--seed", "0", "--no-cut",
                  "-o", str(paths["full"])]) == 0
-    assert main(["generate", "triangular", "--W", "8", "--z", "3.3", "--seed", "5",
-                 "-o", str(paths["diluted"])]) == 0
     assert main(["generate", "packing", "--W", "4", "--seed", "1", "--dim", "3",
                  "-o", str(paths["packing3d"])]) == 0
     lines = paths["full"].read_text().splitlines(keepends=True)
