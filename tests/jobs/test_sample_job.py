@@ -15,7 +15,8 @@ from lmpfiber.records import read_record, write_record
 
 @pytest.mark.parametrize("kwargs, message", [
     ({"model": "hexagonal", "params": {"W": 8, "seed": 1}}, "^model: unknown"),
-    ({"model": "triangular", "params": {"seed": 1}}, "^W: a sample needs the generator keyword 'W'"),
+    ({"model": "triangular", "params": {"seed": 1}},
+     "^W: a sample needs the generator keyword 'W'"),
     ({"model": "triangular", "params": {"W": 8}}, "^seed: a sample needs the generator keyword"),
     ({"model": "triangular", "params": {"W": 8, "seed": 1}, "kappa": -1e-5},
      r"^kappa: must be in \[0, inf\]"),
