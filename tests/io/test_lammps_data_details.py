@@ -130,3 +130,28 @@ def test_write_checks_kappa_and_mu(tmp_path):
     assert not (tmp_path / "x.data").exists()
     write_data(bent_fibers(), tmp_path / "t.data", title="my network")
     assert (tmp_path / "t.data").read_text().splitlines()[0] == "my network"
+
+
+def test_exponent_notation_and_absent_counts(tmp_path):
+    """Numbers such as 4e0 (LAMMPS writes them) are numbers, not section names; a file
+    with neither a bond count nor a Bonds section has no bonds."""
+    text = HEADER.format(dim=2, x="0e0 4e0 xlo xhi").replace("1 1 1 0.5 1.0", "1 1 1 5e-1 1e0")
+    path = tmp_path / "n.data"
+    path.write_text(text)
+    net = read_data(path)
+    assert net.box.lengths == (4.0, 4.0) and net.positions[0].tolist() == [0.5, 1.0]
+    bare = text.split("Bonds")[0].replace("1 bonds\n", "").replace("1 bond types\n", "")
+    path.write_text(bare.replace("Bond Coeffs\n\n1 0.5 1.0\n", ""))
+    assert read_data(path).n_bonds == 0
+
+
+@pytest.mark.parametrize("tilts, shown", [("0.5 -0.25 0.0", "xz = -0.25, yz = 0.0"),
+                                          ("0.5 0.0 0.125", "xz = 0.0, yz = 0.125"),
+                                          ("0.0 -0.25 0.125", "xz = -0.25, yz = 0.125")])
+def test_a_planar_file_with_an_out_of_plane_tilt_is_not_2d(tilts, shown, tmp_path):
+    path = tmp_path / "n.data"
+    text = HEADER.format(dim=2, x="0.0 4.0 xlo xhi")
+    text = text.replace("-0.5 0.5 zlo zhi\n", f"-0.5 0.5 zlo zhi\n{tilts} xy xz yz\n")
+    path.write_text(text)
+    with pytest.raises(DataFileError, match=f"^{path}: a 2D box needs xz = yz = 0, got {shown}$"):
+        read_data(path)
