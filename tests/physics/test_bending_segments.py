@@ -13,6 +13,7 @@ from lmpfiber import Box, Network
 from lmpfiber.engines.lammps import LammpsShear
 from lmpfiber.engines.lammps.driver import LammpsState
 from lmpfiber.engines.reference import bending_energy
+from lmpfiber.errors import ParameterError
 from lmpfiber.models import mikado
 from lmpfiber.physics.bending import bending_triplets, reduced_kappa
 
@@ -153,3 +154,32 @@ def test_mikado_energy_of_bent_fibers(mikado14, gamma):
     triplets, l_ijk = bending_triplets(net)
     assert bending_energy(pos, box, triplets, kappa / l_ijk) == pytest.approx(bending,
                                                                               rel=1e-10)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_straightness_is_checked_to_1e_8_rad(dim):
+    """A fiber bent at rest by 1e-7 rad is refused (2D and 3D, bent out of the xy plane in
+    3D), by 1e-9 rad accepted; the message gives the largest deflection."""
+    def fiber(phi: float) -> Network:
+        end = [2.0 + np.cos(phi), 5.0, 5.0 + np.sin(phi)] if dim == 3 else \
+            [2.0 + np.cos(phi), 5.0 + np.sin(phi)]
+        pos = np.array([[1.0, 5.0, 5.0][:dim], [2.0, 5.0, 5.0][:dim], end])
+        return Network(pos, Box((10.0,) * dim), [[0, 1], [1, 2]], [1.0, 1.0], [0, 0])
+
+    triplets, l_ijk = bending_triplets(fiber(1e-9))
+    np.testing.assert_array_equal(triplets, [[0, 1, 2]])
+    assert l_ijk.tolist() == [1.0]
+    with pytest.raises(ParameterError, match=r"^kappa: fibers must be straight at rest for "
+                                             r"bending; largest rest deflection 1e-07 rad$"):
+        bending_triplets(fiber(1e-7))
+    with pytest.raises(ParameterError, match=r"largest rest deflection 0\.3 rad$"):
+        bending_triplets(fiber(0.3))
+
+
+def test_a_network_without_fibers_has_no_bending():
+    net = Network([[1.0, 1.0], [2.0, 1.0], [3.0, 1.0]], Box((10.0, 10.0)), [[0, 1], [1, 2]],
+                  [1.0, 1.0])
+    with pytest.raises(ParameterError, match=r"^kappa: bending needs fibers, and this network "
+                                             r"has none \(Voronoi and packing networks have no "
+                                             r"fibers\): use kappa = 0$"):
+        bending_triplets(net)
