@@ -41,9 +41,11 @@ def one(W: int, seed: int, settle: float | None, store: Path) -> dict:
     c0 = time.process_time()
     with LammpsShear(net, minimizer=minimizer) as sim:
         result = critical_strain(sim, protocol, journal=store / f"W{W}_seed{seed}.journal")
+    # cpu_seconds: the process total (the result's per-phase CPU dict would overwrite it)
+    found = {k: v for k, v in result.as_dict().items() if k != "cpu_seconds"}
     return {"W": W, "seed": seed, "z": net.z, "rho": net.length_density,
             "settle": settle, "newton_maxiter": minimizer.ladder.max_cap,
-            "cpu_seconds": time.process_time() - c0, **result.as_dict()}
+            "cpu_seconds": time.process_time() - c0, **found}
 
 
 def stored(W: int, store: Path = STORE) -> list[dict]:
