@@ -347,6 +347,15 @@ MALFORMED = {
                     r":\d+: bond id: '2.0' is not an integer"),
     "missing box line": (lambda t: _edit(t, " -2.0 2.0 ylo yhi\n", ""),
                          r": missing 'ylo yhi' header line"),
+    "numbers only header": (lambda t: _edit(t, "  3 bonds\n", "  3 bonds\n3 4\n"),
+                            r":\d+: unrecognised header line '3 4'$"),
+    "bad box bound": (lambda t: _edit(t, " -2.0 2.0 ylo yhi", " -2.0 2.x ylo yhi"),
+                      r":\d+: ylo yhi: '2.x' is not a number$"),
+    "bad length comment": (lambda t: _edit(t, " -1.0 3.0 xlo xhi",
+                                           " -1.0 3.0 xlo xhi # length 4x"),
+                           r":\d+: xlo xhi length: '4x' is not a number$"),
+    "bad tilt": (lambda t: _edit(t, "0.5 -0.25 0.125 xy", "0.5 -0.25 0.1z xy"),
+                 r":\d+: xy xz yz: '0.1z' is not a number$"),
 }
 
 

@@ -155,3 +155,22 @@ def test_a_planar_file_with_an_out_of_plane_tilt_is_not_2d(tilts, shown, tmp_pat
     path.write_text(text)
     with pytest.raises(DataFileError, match=f"^{path}: a 2D box needs xz = yz = 0, got {shown}$"):
         read_data(path)
+
+
+def test_ids_count_from_1_and_dim_errors(tmp_path):
+    net = bent_fibers()
+    path = tmp_path / "n.data"
+    write_data(net, path)
+    text = path.read_text()
+    assert [int(line.split()[0]) for line in section(text, "Atoms # bond")] == \
+        list(range(1, net.n_nodes + 1))
+    assert [int(line.split()[0]) for line in section(text, "Bonds")] == \
+        list(range(1, net.n_bonds + 1))
+    with pytest.raises(ParameterError, match=r"^dim: must be 2, 3 or None, got 1$"):
+        read_data(path, dim=1)
+    lifted = Network(np.column_stack([net.positions, np.arange(net.n_nodes) * 0.1]),
+                     Box((12.0, 12.0, 12.0)), net.bonds, net.rest_lengths, net.fibers)
+    write_data(lifted, path)
+    with pytest.raises(DataFileError, match=f"^{path}: atoms have different z, so the "
+                                            "network cannot be 2D$"):
+        read_data(path, dim=2)
