@@ -183,3 +183,14 @@ def test_a_network_without_fibers_has_no_bending():
                                              r"has none \(Voronoi and packing networks have no "
                                              r"fibers\): use kappa = 0$"):
         bending_triplets(net)
+
+
+def test_the_largest_deflection_is_per_triplet_in_3d():
+    """Two fibers in 3D: one bent by 0.3 rad out of plane, one straight with short segments;
+    the message names 0.3 rad (each triplet's own |a x b|)."""
+    pos = [[1.0, 1.0, 1.0], [2.0, 1.0, 1.0], [2.0 + np.cos(0.3), 1.0, 1.0 + np.sin(0.3)],
+           [1.0, 5.0, 5.0], [1.1, 5.0, 5.0], [1.2, 5.0, 5.0]]
+    net = Network(pos, Box((10.0, 10.0, 10.0)), [[0, 1], [1, 2], [3, 4], [4, 5]],
+                  [1.0, 1.0, 0.1, 0.1], [0, 0, 1, 1])
+    with pytest.raises(ParameterError, match=r"largest rest deflection 0\.3 rad$"):
+        bending_triplets(net)

@@ -105,3 +105,12 @@ def test_record_names_and_kappa(tmp_path):
     assert Record(TABLE, {"bending": {}}).kappa == 0.0
     assert Record(TABLE, {"bending": {"kappa": 1e-5}}).kappa == 1e-5
     assert isinstance(Record(TABLE, {"bending": {"kappa": 1}}).kappa, float)
+
+
+def test_an_intact_record_exists_and_a_filtered_table_reads_back_plain(tmp_path):
+    rigid = TABLE[TABLE["gamma"] > 0.05]  # index 1, 2: not a range from 0
+    path = write_record(tmp_path / "f.json", rigid, {})
+    assert record_exists(path)
+    back = read_record(path).table
+    assert list(back.columns) == ["gamma", "K"]  # the index is not stored
+    pd.testing.assert_frame_equal(back, rigid.reset_index(drop=True))
