@@ -1,10 +1,13 @@
-"""Small networks built by hand for the tests (no generator involved)."""
+"""Small networks built by hand for the tests (no generator involved), and a shear engine
+with a known answer (:class:`ThresholdEngine`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from lmpfiber import Box, Network
+from lmpfiber.engines.base import StepResult
+from lmpfiber.physics.shear import strained_box
 
 SQRT3 = np.sqrt(3.0)
 
@@ -57,3 +60,41 @@ def deformed(positions: np.ndarray, box: Box, a: int, b: int, eps: float) -> tup
     h = f @ box.matrix
     tilts = (h[0, 1], 0.0, 0.0) if box.dim == 2 else (h[0, 1], h[0, 2], h[1, 2])
     return positions @ f.T, Box(tuple(np.diag(h)), tilts)
+
+
+class ThresholdEngine:
+    """A shear engine without a minimizer, for protocol tests with a known answer:
+    sigma_xy = s K_c(s) (|gamma| - gamma_c(s))+ for s = sign(gamma), plus a floppy residue
+    s ``residue`` (1 - |gamma|) below gamma_c (largest at the first strain step); every
+    relaxation converged. ``gamma_c`` and ``K_c`` map each direction (+1, -1) to its value."""
+
+    mu, kappa = 1.0, 0.0
+
+    def __init__(self, network: Network, gamma_c: dict, K_c: dict, residue: float = 0.0):
+        self.network, self.gamma_c, self.K_c, self.residue = network, gamma_c, K_c, residue
+        self.gamma = 0.0
+
+    @property
+    def box(self) -> Box:
+        return strained_box(self.network.box, self.gamma)
+
+    def relax(self, loosen: float = 1.0) -> StepResult:
+        s = 1 if self.gamma >= 0 else -1
+        excess = abs(self.gamma) - self.gamma_c[s]
+        sigma = s * (self.K_c[s] * excess if excess > 0 else self.residue * (1 - abs(self.gamma)))
+        return StepResult(self.gamma, 0.5 * sigma ** 2, (0.0, 0.0, 0.0, sigma, 0.0, 0.0),
+                          3, 4, 1e-13, 1e-14, "exact", True)
+
+    def step_to(self, gamma: float, loosen: float = 1.0) -> StepResult:
+        self.restore_state(gamma)
+        return self.relax(loosen)
+
+    def positions(self) -> np.ndarray:
+        """The affinely sheared nodes, x += gamma y."""
+        return self.network.positions @ np.array([[1.0, 0.0], [self.gamma, 1.0]])
+
+    def save_state(self) -> float:
+        return self.gamma
+
+    def restore_state(self, gamma: float) -> None:
+        self.gamma = gamma

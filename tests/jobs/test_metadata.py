@@ -1,54 +1,20 @@
 """The record metadata of a sample, from a run whose answer is known: an engine with
-different gamma_c and K_c in the two directions (no minimizer involved)."""
+different gamma_c and K_c in the two directions (no minimizer involved, tests/networks.py)."""
 
 from __future__ import annotations
 
 from dataclasses import asdict
 
-import numpy as np
 import pytest
 
-from lmpfiber.engines.base import StepResult
 from lmpfiber.jobs.metadata import sample_metadata
 from lmpfiber.models import triangular
-from lmpfiber.physics.shear import strained_box
 from lmpfiber.protocol import PHASES, Protocol, run_sample
+
+from networks import ThresholdEngine
 
 GAMMA_C = {1: 0.11, -1: 0.23}  # |gamma_c| of each direction
 K_C = {1: 0.4, -1: 0.1}
-
-
-class Asymmetric:
-    """sigma_xy = s K_c(s) (|gamma| - gamma_c(s))+ for s = sign(gamma); always converged."""
-
-    mu, kappa = 1.0, 0.0
-
-    def __init__(self, network):
-        self.network, self.gamma = network, 0.0
-
-    @property
-    def box(self):
-        return strained_box(self.network.box, self.gamma)
-
-    def relax(self, loosen: float = 1.0) -> StepResult:
-        s = 1 if self.gamma >= 0 else -1
-        sigma = s * K_C[s] * max(abs(self.gamma) - GAMMA_C[s], 0.0)
-        return StepResult(self.gamma, 0.5 * sigma ** 2, (0.0, 0.0, 0.0, sigma, 0.0, 0.0),
-                          3, 4, 1e-13, 1e-14, "exact", True)
-
-    def step_to(self, gamma: float, loosen: float = 1.0) -> StepResult:
-        self.restore_state(gamma)
-        return self.relax(loosen)
-
-    def positions(self) -> np.ndarray:
-        """The affinely sheared nodes, x += gamma y."""
-        return self.network.positions @ np.array([[1.0, 0.0], [self.gamma, 1.0]])
-
-    def save_state(self) -> float:
-        return self.gamma
-
-    def restore_state(self, gamma: float) -> None:
-        self.gamma = gamma
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +22,7 @@ def sample():
     net = triangular(W=6, seed=0, cut=False)
     protocol = Protocol(bisections=12, excess_min=1e-3, excess_max=1e-1, per_decade=1,
                         settle=None)
-    run = run_sample(Asymmetric(net), protocol)
+    run = run_sample(ThresholdEngine(net, GAMMA_C, K_C), protocol)
     model = {"model": "triangular", "W": 6, "seed": 0, "z": None, "cut": False}
     meta = sample_metadata(run, network=net, model=model, protocol=protocol,
                            engine={"name": "analytic", "mu": 1.0})
