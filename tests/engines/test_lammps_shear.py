@@ -122,10 +122,11 @@ def test_default_tolerance_follows_the_force_floor(diluted12):
     from lmpfiber.physics.conventions import default_ftol, force_floor
     big = triangular(W=100, z=3.3, seed=1)
     assert Minimizer().tolerance(diluted12) == default_ftol(diluted12) == 1e-12
-    assert Minimizer().tolerance(big) == pytest.approx(4 * force_floor(big), rel=1e-12)
+    assert Minimizer().tolerance(big) == pytest.approx(4 * force_floor(big), rel=1e-12, abs=0)
     assert 3e-12 < Minimizer().tolerance(big) < 3.5e-12
     assert Minimizer(ftol=1e-10).tolerance(big) == 1e-10
-    assert Minimizer().tolerance(big, mu=2.0) == pytest.approx(8 * force_floor(big), rel=1e-12)
+    assert Minimizer().tolerance(big, mu=2.0) == pytest.approx(8 * force_floor(big), rel=1e-12,
+                                                                   abs=0)
 
 
 def test_parse_minimize_log():

@@ -174,3 +174,25 @@ def test_ids_count_from_1_and_dim_errors(tmp_path):
     with pytest.raises(DataFileError, match=f"^{path}: atoms have different z, so the "
                                             "network cannot be 2D$"):
         read_data(path, dim=2)
+
+
+def test_mu_is_1_unless_given(tmp_path):
+    """write_data without mu: K = 1 / (2 l0) for every bond type (r0 = l0)."""
+    net = bent_fibers()
+    path = tmp_path / "n.data"
+    write_data(net, path)
+    assert section(path.read_text(), "Bond Coeffs # harmonic") == \
+        [f"{t} {0.5 / r!r} {r!r}" for t, r in enumerate(sorted(set(net.rest_lengths.tolist())), 1)]
+
+
+def test_without_a_recorded_dimension_the_z_coordinates_decide(tmp_path):
+    """A file without the '# lmpfiber dimension' line (written by LAMMPS or by hand): 3D when
+    its atoms have different z, 2D when they share one."""
+    path = tmp_path / "n.data"
+    text = HEADER.format(dim=3, x="0.0 4.0 xlo xhi").replace("# lmpfiber dimension 3\n", "")
+    path.write_text(text.replace(" 1.5 1.0 0.0\n", " 1.5 1.0 0.25\n"))
+    net = read_data(path)
+    assert net.dim == 3 and net.box.lengths == (4.0, 4.0, 1.0)
+    assert net.positions.tolist() == [[0.5, 1.0, 0.0], [1.5, 1.0, 0.25]]
+    path.write_text(text)
+    assert read_data(path).dim == 2

@@ -188,7 +188,8 @@ def test_force_floor_of_short_bonds():
     ftol below the floor warns; the default tolerance follows the floor."""
     short = mikado(W=30, seed=0, z=3.3)
     assert force_floor(short) == pytest.approx(
-        0.3 * np.finfo(float).eps * 30 * np.sqrt(np.sum(short.rest_lengths ** -2.0)), rel=1e-12)
+        0.3 * np.finfo(float).eps * 30 * np.sqrt(np.sum(short.rest_lengths ** -2.0)), rel=1e-12,
+        abs=0)
     merged = mikado(W=30, seed=0, z=3.3, min_segment=0.05)
     assert force_floor(short) > 5e-12 > 1e-12 > 3 * force_floor(merged)
     with pytest.warns(RuntimeWarning, match=r"^ftol = 1e-12 is below the force round-off floor"):
@@ -197,7 +198,7 @@ def test_force_floor_of_short_bonds():
         warnings.simplefilter("error", RuntimeWarning)
         for net, ftol in ((merged, 1e-12), (short, 4 * force_floor(short))):
             sim = LammpsShear(net)
-            assert sim.ftol == pytest.approx(ftol, rel=1e-12)
+            assert sim.ftol == pytest.approx(ftol, rel=1e-12, abs=0)
             sim.close()
 
 

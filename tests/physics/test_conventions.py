@@ -72,9 +72,10 @@ def two_bond_network(box_length: float, l0: tuple[float, float]) -> Network:
 def test_force_floor():
     """0.3 eps L sqrt(sum (mu / l0)^2), L the longest box edge."""
     net = two_bond_network(8.0, (1.0, 0.5))
-    assert c.force_floor(net) == pytest.approx(0.3 * EPS * 8.0 * np.sqrt(1 + 4), rel=1e-14)
+    assert c.force_floor(net) == pytest.approx(0.3 * EPS * 8.0 * np.sqrt(1 + 4), rel=1e-14,
+                                               abs=0)
     assert c.force_floor(net, mu=2.0) == pytest.approx(0.3 * EPS * 8.0 * np.sqrt(4 + 16),
-                                                      rel=1e-14)
+                                                      rel=1e-14, abs=0)
 
 
 def test_default_ftol_follows_the_floor_only_above_1e12():
@@ -84,5 +85,5 @@ def test_default_ftol_follows_the_floor_only_above_1e12():
     big = two_bond_network(200.0, (0.01, 0.02))  # stiff springs in a large box
     floor = 0.3 * EPS * 200.0 * np.sqrt(100.0 ** 2 + 50.0 ** 2)
     assert 4 * floor > 1e-12
-    assert c.default_ftol(big) == pytest.approx(4 * floor, rel=1e-14)
-    assert c.default_ftol(big, mu=3.0) == pytest.approx(12 * floor, rel=1e-14)
+    assert c.default_ftol(big) == pytest.approx(4 * floor, rel=1e-14, abs=0)
+    assert c.default_ftol(big, mu=3.0) == pytest.approx(12 * floor, rel=1e-14, abs=0)

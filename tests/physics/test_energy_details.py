@@ -19,6 +19,7 @@ from lmpfiber.physics.energy import (
     gradient,
     hessian,
     hessian_blocks,
+    last_two,
 )
 
 from networks import args_of, random_network
@@ -53,7 +54,7 @@ def test_energy_change_with_mu_and_its_round_off(dim):
     expected = ROUND_OFF_ALLOWANCE * np.finfo(float).eps * np.sum(
         t * np.linalg.norm(dr, axis=1) + np.abs(de_b))
     assert ROUND_OFF_ALLOWANCE == 64.0
-    assert tol == pytest.approx(expected, rel=1e-6)
+    assert tol == pytest.approx(expected, rel=1e-6, abs=0)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -70,10 +71,26 @@ def test_bond_objective_is_energy_gradient_hessian_and_change(dim):
         np.testing.assert_array_equal(g, g0.ravel())
         np.testing.assert_array_equal(hess(y).toarray(),
                                       hessian(y.reshape(net.positions.shape), *args).toarray())
-    step = np.full(x.size, 1e-4)
+    step = 1e-4 * np.random.default_rng(3).standard_normal(x.size)  # not a translation
     de, tol = change(x, step)
+    assert abs(de) > 1e-9
     assert (de, tol) == energy_change(net.positions, *args[:3], step.reshape(-1, dim), MU)
     assert de == pytest.approx(fun(x + step)[0] - fun(x)[0], rel=1e-8)
+
+
+def test_last_two_remembers_the_last_two_arguments():
+    """Computed once per argument while it is one of the last two seen: a, b, a, b compute
+    twice; a third argument forgets the oldest."""
+    calls = []
+    cached = last_two(lambda x: calls.append(x.copy()) or float(x.sum()))
+    a, b, c = np.zeros(3), np.ones(3), np.full(3, 2.0)
+    assert [cached(a), cached(b), cached(a), cached(b)] == [0.0, 3.0, 0.0, 3.0]
+    assert len(calls) == 2
+    cached(c)  # remembers c, b
+    cached(b)
+    assert len(calls) == 3
+    cached(a)  # forgotten: computed again
+    assert len(calls) == 4 and np.array_equal(calls[-1], a)
 
 
 def test_hessian_blocks_scale_with_mu():

@@ -53,6 +53,13 @@ def test_equal_stresses_fall_back_to_the_secant():
         assert interpolated_trial(0.25, 0.75, pts, THR, T) == 0.375
 
 
+def test_two_rigid_states_of_equal_stress_give_the_midpoint():
+    """Two rigid states, the farther no stiffer: no secant (no division by their equal
+    stresses), the midpoint."""
+    with np.errstate(all="raise"):
+        assert interpolated_trial(0.25, 0.75, [(0.75, 0.5), (1.0, 0.5)], THR, T) == 0.5
+
+
 def test_the_three_nearest_rigid_states_make_the_quadratic():
     """Four rigid states on a cubic u(f): the trial is the quadratic through the three
     nearest the bracket, not the cubic through all four."""
@@ -93,16 +100,18 @@ def test_floppy_sigma_max_is_the_largest_floppy_stress(net, search):
     eng = ThresholdEngine(net, {1: 0.1234, -1: 0.1234}, {1: 0.1, -1: 0.1}, residue=1e-12)
     r = critical_strain(eng, Protocol(dgamma=0.05, bisections=8, excess_min=1e-3,
                                       search=search, settle=None))
-    assert r.floppy_sigma_max == pytest.approx(1e-12 * (1 - 0.05), rel=1e-12)
+    assert r.floppy_sigma_max == pytest.approx(1e-12 * (1 - 0.05), rel=1e-12, abs=0)
 
 
-def test_interpolated_search_on_a_linear_branch_takes_three_trials(net):
-    """Bracket [0.12, 0.13] (dgamma 0.01), gamma_c = 0.12345: one rigid state, so the first
-    trial is the midpoint 0.125 (rigid); then the secant is exact: u* - t/2 (floppy) and
-    u* + t/2 (rigid) close the bracket to the target width. Three trials."""
-    eng = ThresholdEngine(net, {1: 0.12345, -1: 0.12345}, {1: 0.05, -1: 0.05})
+@pytest.mark.parametrize("gamma_c", [0.12345, 0.1201])
+def test_interpolated_search_on_a_linear_branch_takes_three_trials(net, gamma_c):
+    """Bracket [0.12, 0.13] (dgamma 0.01): one rigid state, so the first trial is the
+    midpoint 0.125 (rigid); then the secant is exact: u* - t/2 (floppy) and u* + t/2 (rigid)
+    close the bracket to the target width. Three trials. With gamma_c = 0.1201 the second
+    trial leaves a bracket of 0.0049, within the schedule's width_0 / 2 (not stalled)."""
+    eng = ThresholdEngine(net, {1: gamma_c, -1: gamma_c}, {1: 0.05, -1: 0.05})
     p = Protocol(dgamma=0.01, bisections=20, search="interpolated", settle=None)
     r = critical_strain(eng, p)
     assert r.bisections == 3
-    assert r.width == pytest.approx(p.target_width, rel=1e-6)
-    assert r.gamma_lo < 0.12345 + 1e-9 / 0.05 <= r.gamma_hi
+    assert r.width == pytest.approx(p.target_width, rel=1e-6, abs=0)
+    assert r.gamma_lo < gamma_c + 1e-9 / 0.05 <= r.gamma_hi

@@ -36,7 +36,7 @@ def test_fire_budget_stays_low_only_while_newton_out_descends_fire(fire_drop, ne
 def test_next_rung_skips_the_rungs_already_met(rung, fnorm, expected):
     """Once a rung is reached the ladder tightens it past every rung the state meets, so that
     style has work to do before the next, longer Newton attempt."""
-    assert next_rung(rung, 3.2e-12, fnorm) == pytest.approx(expected, rel=1e-12)
+    assert next_rung(rung, 3.2e-12, fnorm) == pytest.approx(expected, rel=1e-12, abs=0)
 
 
 @pytest.mark.parametrize("kwargs, name", [({"handover_ftol": 0.0}, "handover_ftol"),
