@@ -148,6 +148,7 @@ CLI = {
                        "--gamma-max: must be non-zero"),
     "2D file as 3D": ("shear {net} --dim 3 " + SHEAR, "net.data: records a 2D network"),
     "3D file as 2D": ("shear {cube} --dim 2 " + SHEAR, "cube.data: atoms have different z"),
+    "3D file as 2D, critical": ("critical {cube} --dim 2", "cube.data: atoms have different z"),
     "empty data file": ("shear {empty} " + SHEAR, "empty.data: empty file"),
     "truncated data file": ("shear {truncated} " + SHEAR,
                             "truncated.data:21: Atoms section has"),

@@ -19,6 +19,11 @@ CASES = {
     "triangular phantom": (["triangular", "--W", "30", "--z", "3.2", "--seed", "2", "--phantom"],
                            ("triangular", {"W": 30, "z": 3.2, "seed": 2, "phantom": True}),
                            {"W": 30, "z": 3.2, "seed": 2}),
+    "triangular prune-after": (["triangular", "--W", "10", "--z", "3.3", "--seed", "2",
+                                "--prune-after"],
+                               ("triangular", {"W": 10, "z": 3.3, "seed": 2,
+                                               "prune_after": True}),
+                               {"W": 10, "z": 3.3, "seed": 2}),
     "mikado density length": (
         ["mikado", "--W", "12", "--seed", "3", "--density", "5", "--length", "2.5"],
         ("mikado", {"W": 12, "seed": 3, "density": 5.0, "length": 2.5}), {"W": 12, "seed": 3}),

@@ -5,7 +5,6 @@ the states after the journal relaxed."""
 from __future__ import annotations
 
 import os
-import pickle
 import signal
 import subprocess
 import sys
@@ -15,8 +14,9 @@ import pandas as pd
 import pytest
 
 from lmpfiber.cli import main
+from lmpfiber.errors import DataFileError
 from lmpfiber.records import journal as journal_module
-from lmpfiber.records import read_record
+from lmpfiber.records import read_journal, read_record
 
 RUN = "import sys; from lmpfiber.cli import main; sys.exit(main(sys.argv[1:]))"
 KILL_AT = 12  # complete journal entries (the header not counted)
@@ -24,15 +24,12 @@ STATES = 41  # relaxed states of the whole run
 
 
 def complete_entries(path) -> int:
-    n = -1
+    """Whole entries of the journal at ``path`` (its header not counted; a torn last frame
+    left out); 0 while there is no file or no whole header yet."""
     try:
-        with open(path, "rb") as f:
-            while True:
-                pickle.load(f)
-                n += 1
-    except (OSError, EOFError, pickle.UnpicklingError, ValueError, OverflowError):
-        # no file yet, the end, or a torn entry
-        return max(n, 0)
+        return len(read_journal(path)[1])
+    except DataFileError:
+        return 0
 
 
 def untimed(entry: dict) -> dict:

@@ -21,8 +21,8 @@ G_TRIANGULAR = np.sqrt(3) / 4  # shear modulus of the full triangular lattice / 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory, diluted_data):
     """Data files: the full lattice W = 8 (affine, sigma_xy = sqrt3/4 mu gamma), the same
-    without lmpfiber's dimension comment (a planar file of another tool), a diluted lattice
-    and a 3D packing."""
+    without lmpfiber's dimension comment and with z bounds of 8 (a planar file of another
+    tool), a diluted lattice and a 3D packing."""
     folder = tmp_path_factory.mktemp("data")
     paths = {name: folder / f"{name}.data" for name in ("full", "packing3d")}
     paths["diluted"] = diluted_data
@@ -32,7 +32,8 @@ def files(tmp_path_factory, diluted_data):
                  "-o", str(paths["packing3d"])]) == 0
     lines = paths["full"].read_text().splitlines(keepends=True)
     paths["foreign"] = folder / "foreign.data"
-    paths["foreign"].write_text("".join(x for x in lines if "lmpfiber dimension" not in x))
+    paths["foreign"].write_text("".join(x for x in lines if "lmpfiber dimension" not in x)
+                                .replace("-0.5 0.5 zlo zhi", "-4.0 4.0 zlo zhi"))
     return paths
 
 
@@ -67,7 +68,8 @@ def test_shear_dim_inferred_and_overridden(files, tmp_path):
     # the planar file of another tool is 2D by default: sheared in xy, the lattice resists
     planar = shear(files["foreign"], tmp_path)
     assert planar["sigma_xy"].iloc[1] == pytest.approx(G_TRIANGULAR * 0.01, rel=1e-4)
-    # --dim 3: the same nodes in a 3D box sheared in xz; all at z = 0, so nothing deforms
+    # --dim 3: the same nodes in a 3D box (8 thick) sheared in xz; all at z = 0, so nothing
+    # deforms
     flat3d = shear(files["foreign"], tmp_path, "--dim", "3")
     np.testing.assert_allclose(flat3d[["K", "sigma_xy", "sigma_xz"]], 0.0, atol=1e-12)
     assert flat3d["energy"].max() < 1e-20
@@ -77,16 +79,6 @@ def test_shear_dim_inferred_and_overridden(files, tmp_path):
     np.testing.assert_allclose(packed["K"].iloc[-1], np.gradient(
         packed["sigma_xz"], packed["gamma"], edge_order=1)[-1], rtol=1e-12)
     assert (packed["sigma_xz"].abs() > 10 * packed["sigma_xy"].abs()).iloc[1:].all()
-
-
-@pytest.mark.parametrize("command", ["shear", "critical"])
-def test_dim_2_of_a_3d_file_is_refused(files, command, tmp_path, capsys):
-    out = tmp_path / "x.csv"
-    extra = ["--gamma-max", "0.1", "-o", str(out)] if command == "shear" else []
-    capsys.readouterr()
-    assert main([command, str(files["packing3d"]), "--dim", "2", *extra]) == 2
-    assert "atoms have different z, so the network cannot be 2D" in capsys.readouterr().err
-    assert not out.exists()
 
 
 # -- critical: --mu -----------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """Numerical faults of the LAMMPS engine become typed errors carrying the strain and the
-minimizer's state: a relaxation that cannot converge, a NaN position, a blown-up bond; a
-closed engine says so."""
+minimizer's state: a relaxation that cannot converge, a NaN position (a bond stretched past
+comm_cutoff: test_comm_cutoff.py); a closed engine says so."""
 
 from __future__ import annotations
 
@@ -45,17 +45,6 @@ def test_a_nan_position_is_a_non_finite_error_at_its_strain(net):
             sim.relax()
     assert e.value.gamma == pytest.approx(0.02)
     assert isinstance(e.value, SimulationError) and e.value.minimizer is sim.minimizer
-
-
-def test_a_blown_up_bond_is_lost_atoms_at_its_strain(net):
-    def far(x, sim):
-        x[0, 0] += 0.4 * sim.box.lengths[0]
-    with LammpsShear(net, minimizer=Minimizer(maxiter=5, polish=None)) as sim:
-        sim.step_to(0.03)
-        sim.restore_state(_broken(sim, far))
-        with pytest.raises(LostAtomsError) as e:
-            sim.relax()
-    assert e.value.gamma == pytest.approx(0.03) and "beyond comm_cutoff" in str(e.value)
 
 
 @pytest.mark.parametrize("message, kind", [

@@ -33,14 +33,14 @@ def test_defaults_and_choices():
     ({"style": "lbfgs"}, r"^style: unknown minimizer 'lbfgs'; choose from \('fire', 'cg', 'sd'\)"),
     ({"polish": "bfgs"}, r"^polish: unknown polish 'bfgs'; choose from .*'newton'\) or None"),
     ({"line": "exact"}, r"^line: unknown line search 'exact'"),
-    ({"ftol": 0.0}, r"^ftol: must be in \(0, inf\], got 0.0"),
-    ({"ftol": -1e-12}, r"^ftol: must be in \(0, inf\]"),
+    ({"ftol": 0.0}, r"^ftol: must be in \(0, inf\), got 0.0"),
+    ({"ftol": -1e-12}, r"^ftol: must be in \(0, inf\)"),
     ({"etol": -0.1}, r"^etol: must be in \[0, 1\), got -0.1"),
     ({"etol": 1.0}, r"^etol: must be in \[0, 1\), got 1.0"),
-    ({"maxiter": 0}, r"^maxiter: must be in \[1, inf\], got 0"),
-    ({"maxeval": 0}, r"^maxeval: must be in \[1, inf\], got 0"),
+    ({"maxiter": 0}, r"^maxiter: must be in \[1, inf\), got 0"),
+    ({"maxeval": 0}, r"^maxeval: must be in \[1, inf\), got 0"),
     ({"ladder": {"first_cap": 5}}, r"^ladder: must be a NewtonLadder"),
-    ({"dt": 0.0}, r"^dt: must be in \(0, inf\], got 0.0"),
+    ({"dt": 0.0}, r"^dt: must be in \(0, inf\), got 0.0"),
 ])
 def test_bad_settings_name_the_parameter(kwargs, message):
     with pytest.raises(ParameterError, match=message):

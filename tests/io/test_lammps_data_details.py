@@ -58,7 +58,6 @@ def test_fiber_comment_and_dimension(tmp_path):
     path.write_text(HEADER.format(dim=2, x="0.0 4.0 xlo xhi").replace("# fiber 7", "# fibre 7"))
     net = read_data(path)
     assert net.dim == 2 and net.fibers.tolist() == [-1]  # not a fiber comment
-    assert read_data(path, dim=3).dim == 3  # the argument wins over the record
 
 
 def test_not_a_text_file(tmp_path):
@@ -121,9 +120,9 @@ def test_bending_sections_group_triplets_by_rest_length(tmp_path):
 
 
 def test_write_checks_kappa_and_mu(tmp_path):
-    with pytest.raises(ParameterError, match=r"^kappa: must be in \[0, inf\], got -0.1"):
+    with pytest.raises(ParameterError, match=r"^kappa: must be in \[0, inf\), got -0.1"):
         write_data(bent_fibers(), tmp_path / "x.data", kappa=-0.1)
-    with pytest.raises(ParameterError, match=r"^mu: must be in \(0, inf\], got -1.0"):
+    with pytest.raises(ParameterError, match=r"^mu: must be in \(0, inf\), got -1.0"):
         write_data(bent_fibers(), tmp_path / "x.data", mu=-1.0)
     with pytest.raises(ParameterError, match="^title: must be a single line"):
         write_data(bent_fibers(), tmp_path / "x.data", title="a\rb")

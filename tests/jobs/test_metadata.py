@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
+import numpy as np
 import pytest
 
 from lmpfiber.jobs.metadata import sample_metadata
@@ -49,9 +50,12 @@ def test_directions_are_labelled_by_their_sign(sample):
 
 def test_network_protocol_and_engine_entries(sample):
     net, protocol, _, meta = sample
-    assert meta["network"] == {"model": "triangular", "W": 6, "seed": 0, "z": None,
-                               "cut": False, "n_nodes": 36, "n_bonds": 108, "z_network": 6.0,
-                               "z_crosslinks": 6.0, "dim": 2, "box": list(net.box.lengths)}
+    network = dict(meta["network"])
+    # 108 unit bonds over the area 6 x 3 sqrt(3): 2 sqrt(3) per unit area
+    assert network.pop("length_density") == pytest.approx(2 * np.sqrt(3), rel=1e-14, abs=0)
+    assert network == {"model": "triangular", "W": 6, "seed": 0, "z": None, "cut": False,
+                       "n_nodes": 36, "n_bonds": 108, "z_network": 6.0, "z_crosslinks": 6.0,
+                       "dim": 2, "box": list(net.box.lengths)}
     assert meta["protocol"] == asdict(protocol)
     assert meta["engine"] == {"name": "analytic", "mu": 1.0}
     assert set(meta["versions"]) >= {"lmpfiber", "lmpfiber_code", "python", "numpy", "pandas",

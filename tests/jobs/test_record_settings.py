@@ -39,7 +39,11 @@ def test_the_same_settings_are_recorded(tmp_path):
     job = _job()
     path = _record_of(job, tmp_path)
     assert job.recorded(path)
+    journal = tmp_path / f"{job.stem}.journal"
+    journal.write_bytes(b"left by a kill between the record and its clean-up")
+    data = path.read_bytes()
     assert job.write(tmp_path) == (path, None)  # skipped: nothing computed
+    assert not journal.exists() and path.read_bytes() == data  # the record kept as it was
     # a record that names an option at its default matches a job that leaves it out
     named = _record_of(_job(params={"W": 8, "z": 3.3, "seed": 1, "phantom": False}), tmp_path)
     assert job.recorded(named)

@@ -1,16 +1,14 @@
-"""SampleJob without running it: checks by message, record names, presets, the network, and
-what write() does with an existing record and a leftover journal."""
+"""SampleJob without running it: checks by message, record names, presets and the network
+(an existing record and a leftover journal: test_record_settings.py)."""
 
 from __future__ import annotations
 
-import pandas as pd
 import pytest
 
 from lmpfiber.errors import ParameterError
 from lmpfiber.jobs import SampleJob
 from lmpfiber.models import generate
 from lmpfiber.protocol import preset
-from lmpfiber.records import read_record, write_record
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -19,7 +17,7 @@ from lmpfiber.records import read_record, write_record
      "^W: a sample needs the generator keyword 'W'"),
     ({"model": "triangular", "params": {"W": 8}}, "^seed: a sample needs the generator keyword"),
     ({"model": "triangular", "params": {"W": 8, "seed": 1}, "kappa": -1e-5},
-     r"^kappa: must be in \[0, inf\]"),
+     r"^kappa: must be in \[0, inf\)"),
     ({"model": "triangular", "params": {"W": 8, "seed": 1}, "mu": 0.0},
      r"^mu: must be in \(0, inf\), got 0.0"),
     ({"model": "triangular", "params": {"W": 8, "seed": 1}, "mu": float("inf")},
@@ -58,14 +56,3 @@ def test_defaults_are_the_paper_preset():
 def test_network_is_the_generator_network():
     job = SampleJob("voronoi", {"W": 8, "z": 2.6, "seed": 4})
     assert job.network() == generate("voronoi", W=8, z=2.6, seed=4)
-
-
-def test_an_intact_record_is_kept_and_a_leftover_journal_removed(tmp_path):
-    job = SampleJob("triangular", {"W": 8, "z": 3.3, "seed": 5})
-    path = tmp_path / f"{job.stem}.json"
-    write_record(path, pd.DataFrame({"gamma": [0.0]}), {"kept": True})
-    journal = tmp_path / f"{job.stem}.journal"
-    journal.write_bytes(b"left by a kill between the record and its clean-up")
-    assert job.write(tmp_path) == (path, None)  # nothing run
-    assert not journal.exists()
-    assert read_record(path).metadata["kept"] is True

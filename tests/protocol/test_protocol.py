@@ -593,11 +593,13 @@ def test_journal_drops_a_torn_entry_and_refuses_another_run(small, tmp_path):
     size = path.stat().st_size
     with open(path, "ab") as f:  # a kill while writing the next entry
         f.write(b"LMPJ\x05\x95torn")
-    eng = Analytic(small, 0.05, 0.1)
+    eng, whole = Analytic(small, 0.05, 0.1), Analytic(small, 0.05, 0.1)
     r = critical_strain(eng, p, journal=path)
-    assert r == dataclasses.replace(critical_strain(Analytic(small, 0.05, 0.1), p),
-                                    seconds=r.seconds)
-    assert path.stat().st_size > size  # the torn bytes replaced by the states that followed
+    assert r == dataclasses.replace(critical_strain(whole, p), seconds=r.seconds)
+    # the torn bytes cut off, not left before the states that followed: the journal reads
+    # whole, one entry per state of the uninterrupted run (gamma = 0 and each step)
+    assert path.stat().st_size > size
+    assert len(read_journal(path)[1]) == len(whole.steps) + 1
     for other in (dict(protocol=Protocol(bisections=7, excess_min=1e-3, settle=None)),
                   dict(protocol=p, direction=-1)):
         with pytest.raises(ParameterError, match="^journal: .*belongs to another run"):

@@ -1,117 +1,52 @@
-"""The journal file on its own: header, durable appends, a torn last entry cut off (the file
-reads whole afterwards), refusal of another run's journal, and the code stamp of entries."""
+"""The journal of a run on its own terms (its file format: test_journal_format.py): which run a
+journal belongs to, an older header completed before the comparison, the code stamp of each
+entry, and the network fingerprint."""
 
 from __future__ import annotations
 
-import pickle
-import warnings
-
-import numpy as np
 import pytest
 
 from lmpfiber import Box, Network
-from lmpfiber.errors import MixedCodeWarning, ParameterError
+from lmpfiber.errors import SettingsMismatchError
 from lmpfiber.provenance import code_digest
-from lmpfiber.records import journal as journal_module
-from lmpfiber.records.journal import UNRECORDED, Journal, fingerprint
+from lmpfiber.records import Journal, fingerprint, read_journal
 
-HEADER = {"protocol": {"bisections": 6}, "directions": (1, -1), "network": "abc"}
-
-
-def entries_on_disk(path) -> list:
-    """Every pickle in the file after the header; fails on bytes that are not one."""
-    found = []
-    with open(path, "rb") as f:
-        assert pickle.load(f) == HEADER
-        while f.tell() < path.stat().st_size:
-            found.append(pickle.load(f))
-    return found
+HEADER = {"protocol": {"bisections": 6}, "directions": [1, -1], "network": "abc"}
 
 
-def test_new_journal_holds_the_header_and_appends(tmp_path):
-    path = tmp_path / "deep" / "run.journal"  # the folder is made
-    j = Journal(path, HEADER)
-    assert not j.replay and entries_on_disk(path) == []
-    assert not list(path.parent.glob("*.tmp"))  # header written atomically
-    j.append({"row": 1})
-    j.append({"row": 2, "code": "ignored"})
-    assert entries_on_disk(path) == [{"row": 1, "code": code_digest()},
-                                     {"row": 2, "code": code_digest()}]
-    again = Journal(path, HEADER)
-    assert list(again.replay) == entries_on_disk(path)
-
-
-@pytest.mark.parametrize("torn", [b"\x80\x05\x95torn", b"\x80", b"garbage that is no pickle"])
-def test_a_torn_last_entry_is_cut_off(tmp_path, torn):
+def test_another_run_is_refused_and_its_journal_left_as_it_was(tmp_path):
     path = tmp_path / "run.journal"
-    j = Journal(path, HEADER)
-    j.append({"row": 1})
-    whole = path.stat().st_size
-    with open(path, "ab") as f:  # a kill while writing the next entry
-        f.write(torn)
-    j = Journal(path, HEADER)
-    assert list(j.replay) == [{"row": 1, "code": code_digest()}]
-    assert path.stat().st_size == whole  # the torn bytes are gone from the file
-    j.append({"row": 2})  # ... so what follows is readable, by a reader and by a resume
-    assert [e["row"] for e in entries_on_disk(path)] == [1, 2]
-    assert [e["row"] for e in Journal(path, HEADER).replay] == [1, 2]
-
-
-def test_a_kill_at_any_byte_of_an_entry_leaves_the_entries_before(tmp_path):
-    """Every prefix of an entry (a kill at any byte of its write) is dropped, none is
-    mistaken for an entry or raises something else."""
-    path = tmp_path / "run.journal"
-    j = Journal(path, HEADER)
-    j.append({"row": 1})
-    whole = path.stat().st_size
-    j.append({"row": {"gamma": 0.25, "phase": "bisection", "stop": "force tolerance"},
-              "forces": np.linspace(-1.0, 1.0, 6), "state": (0.25, 1.5, np.eye(2))})
+    Journal(path, HEADER).append({"row": 1})
     data = path.read_bytes()
-    for cut in range(whole, len(data)):
-        path.write_bytes(data[:cut])
-        assert [e["row"] for e in Journal(path, HEADER).replay] == [1]
-        assert path.stat().st_size == whole
+    for other in ({**HEADER, "directions": [1]}, {**HEADER, "network": "abd"},
+                  {k: v for k, v in HEADER.items() if k != "network"}):
+        with pytest.raises(SettingsMismatchError, match=f"^journal: {path} belongs to another "
+                                                        "run"):
+            Journal(path, other)
+        assert path.read_bytes() == data
 
 
-def test_another_run_or_no_journal_is_refused(tmp_path):
-    path = tmp_path / "run.journal"
-    Journal(path, HEADER).append({"row": 1})
-    size = path.stat().st_size
-    with pytest.raises(ParameterError, match="^journal: .*run.journal belongs to another run"):
-        Journal(path, {**HEADER, "directions": (1,)})
-    assert path.stat().st_size == size  # left as it was
-    # ``complete`` fills in what an older writer left out before comparing
-    old = {k: v for k, v in HEADER.items() if k != "network"}
+def test_complete_fills_in_what_an_older_writer_left_out(tmp_path):
+    """``complete`` maps the header found to today's form before it is compared: the older
+    header matches through it, and only through it."""
     older = tmp_path / "old.journal"
-    Journal(older, old)
+    Journal(older, {k: v for k, v in HEADER.items() if k != "network"}).append({"row": 1})
     j = Journal(older, HEADER, complete=lambda found: {**found, "network": "abc"})
-    assert not j.replay
-    with pytest.raises(ParameterError, match="belongs to another run"):
+    assert [e["row"] for e in j.replay] == [1]
+    with pytest.raises(SettingsMismatchError, match="belongs to another run"):
         Journal(older, HEADER)
-    empty = tmp_path / "empty.journal"
-    empty.write_bytes(b"")
-    with pytest.raises(ParameterError, match="^journal: .*empty.journal is not a journal"):
-        Journal(empty, HEADER)
+    with pytest.raises(SettingsMismatchError, match="belongs to another run"):
+        Journal(older, HEADER, complete=lambda found: {**found, "network": "other"})
 
 
-def test_entries_of_other_code_warn_and_keep_their_stamp(tmp_path, monkeypatch):
+def test_each_entry_is_stamped_with_the_code_that_appended_it(tmp_path):
+    """The stamp replaces a ``code`` the caller passed: an entry names the code that wrote it."""
     path = tmp_path / "run.journal"
-    Journal(path, HEADER).append({"row": 1})
-    with open(path, "ab") as f:  # an entry from before entries named their code
-        pickle.dump({"row": 2}, f)
-    with pytest.warns(MixedCodeWarning, match=UNRECORDED):
-        j = Journal(path, HEADER)
-    assert [e.get("code") for e in j.replay] == [code_digest(), None]
-    monkeypatch.setattr(journal_module, "code_digest", lambda: "edited")
-    with pytest.warns(MixedCodeWarning, match=f"resumed by lmpfiber code edited.*"
-                                              f"{code_digest()}"):
-        Journal(path, HEADER)
-    monkeypatch.undo()
-    clean = tmp_path / "clean.journal"
-    Journal(clean, HEADER).append({"row": 1})
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        Journal(clean, HEADER)  # one code throughout: no warning
+    j = Journal(path, HEADER)
+    j.append({"row": 1})
+    j.append({"row": 2, "code": "not this"})
+    assert read_journal(path)[1] == [{"row": 1, "code": code_digest()},
+                                     {"row": 2, "code": code_digest()}]
 
 
 def test_fingerprint_names_the_network():

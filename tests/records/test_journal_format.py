@@ -52,13 +52,15 @@ def test_entries_come_back_as_written(tmp_path, caplog):
 
 
 def test_every_torn_tail_is_cut_off_with_a_notice(tmp_path, caplog):
+    """A kill at any byte of an entry's write: the entries before it replay, the torn bytes
+    are cut from the file, and what is appended next reads back (by a reader and a resume)."""
     path = tmp_path / "run.journal"
     journal = Journal(path, HEADER)
     journal.append(_entry(0))
     whole = path.read_bytes()
     journal.append(_entry(1))
     data = path.read_bytes()
-    for cut in list(range(len(whole) + 1, len(whole) + 60)) + [len(data) - 1]:
+    for cut in range(len(whole) + 1, len(data)):
         path.write_bytes(data[:cut])
         caplog.clear()
         with caplog.at_level(logging.WARNING, logger="lmpfiber"):
@@ -66,7 +68,11 @@ def test_every_torn_tail_is_cut_off_with_a_notice(tmp_path, caplog):
         assert path.read_bytes() == whole
         assert "cut off a torn last entry" in caplog.text
     path.write_bytes(whole + b"foreign bytes at the end")
-    assert len(Journal(path, HEADER).replay) == 1 and path.read_bytes() == whole
+    resumed = Journal(path, HEADER)
+    assert len(resumed.replay) == 1 and path.read_bytes() == whole
+    resumed.append(_entry(2))
+    assert [e["row"]["gamma"] for e in read_journal(path)[1]] == [0.0, 0.02]
+    assert [e["row"]["gamma"] for e in Journal(path, HEADER).replay] == [0.0, 0.02]
 
 
 def test_a_damaged_frame_before_whole_ones_is_refused(tmp_path):
