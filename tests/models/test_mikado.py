@@ -3,7 +3,6 @@ short-segment merging."""
 
 from __future__ import annotations
 
-import time
 import warnings
 
 import numpy as np
@@ -143,10 +142,9 @@ def test_default_length_gives_one_crosslink_per_unit_area():
     assert len(pairs) / W ** 2 == pytest.approx(1.0, abs=0.05)
 
 
-def test_large_network_is_fast():
-    start = time.perf_counter()
+def test_large_network_reaches_the_target_z():
+    """(Its generation time is measured by benchmarks/generation_time.py.)"""
     net = mikado(W=100, seed=0, z=3.3)
-    assert time.perf_counter() - start < 10  # typically ~0.1 s
     assert abs(net.z_crosslinks - 3.3) <= 2 / (net.degree() >= 3).sum()
 
 
@@ -190,7 +188,8 @@ def test_force_floor_of_short_bonds():
     ftol below the floor warns; the default tolerance follows the floor."""
     short = mikado(W=30, seed=0, z=3.3)
     assert force_floor(short) == pytest.approx(
-        0.3 * np.finfo(float).eps * 30 * np.sqrt(np.sum(short.rest_lengths ** -2.0)), rel=1e-12)
+        0.3 * np.finfo(float).eps * 30 * np.sqrt(np.sum(short.rest_lengths ** -2.0)), rel=1e-12,
+        abs=0)
     merged = mikado(W=30, seed=0, z=3.3, min_segment=0.05)
     assert force_floor(short) > 5e-12 > 1e-12 > 3 * force_floor(merged)
     with pytest.warns(RuntimeWarning, match=r"^ftol = 1e-12 is below the force round-off floor"):
@@ -199,7 +198,7 @@ def test_force_floor_of_short_bonds():
         warnings.simplefilter("error", RuntimeWarning)
         for net, ftol in ((merged, 1e-12), (short, 4 * force_floor(short))):
             sim = LammpsShear(net)
-            assert sim.ftol == pytest.approx(ftol, rel=1e-12)
+            assert sim.ftol == pytest.approx(ftol, rel=1e-12, abs=0)
             sim.close()
 
 
