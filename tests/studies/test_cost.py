@@ -111,9 +111,9 @@ def test_sample_cost_of_old_and_bending_records():
 
 def test_the_shipped_calibration_fits_every_model_of_the_shipped_studies():
     """The table ``lmpfiber study calibrate`` made (lmpfiber/studies/calibration.csv) holds
-    two sizes or more of the triangular network."""
+    two sizes or more of the triangular network for both presets."""
     table = read_calibration()
-    for preset in ("fast",):
+    for preset in ("paper", "fast"):
         law = CostModel(table.iloc[:0], table).law("triangular", 2, preset, False)
         assert law is not None and law.source == "calibration" and law.sizes >= 2
         assert 1.0 < law.exponent < 2.5
