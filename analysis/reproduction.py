@@ -20,7 +20,7 @@ import pandas as pd
 from scipy import stats
 
 from lmpfiber.analysis.report_text import pm
-from lmpfiber.analysis.table import samples
+from lmpfiber.analysis.table import load_table, samples
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "reproduction.md"
@@ -56,7 +56,8 @@ def values_table(found: dict[str, dict]) -> str:
 
 def provenance_table(found: dict[str, dict]) -> str:
     """Per study: the system, sizes and seeds, samples, CPU hours, code digests."""
-    lines = ["| study | system | W (seeds) | samples | CPU hours | code |", "|---|---|---|---|---|---|"]
+    lines = ["| study | system | W (seeds) | samples | CPU hours | code |",
+             "|---|---|---|---|---|---|"]
     for name, s in found.items():
         sys_, p = s["system"], s.get("provenance", {})
         sizes = ", ".join(f"{W} ({n})" for W, n in s["n_seeds_by_W"].items())
@@ -109,7 +110,7 @@ def dilution_order(results: Path) -> str:
         path = results / study / "table.parquet"
         if not path.exists():
             return "(a dilution-order table is missing)"
-        curves[label] = samples(pd.read_parquet(path))
+        curves[label] = samples(load_table(path))
     common = pd.merge(*[c[["W", "seed"]].drop_duplicates() for c in curves.values()])
     curves = {label: c.merge(common) for label, c in curves.items()}
     lines = ["| convention | W | direction | samples | <z_network> | <\\|γc\\|> | <K_c> |",
