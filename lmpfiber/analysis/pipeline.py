@@ -20,7 +20,7 @@ from .bending import BendingScaling
 from .bootstrap import N_RESAMPLES, SEED, Estimate
 from .critical import CriticalStatistics, by_connectivity
 from .ensemble import OFF_CRITICAL, SelfAveraging, ensemble_mean
-from .scaling import COLLAPSE_RANGE, FiniteSizeScaling
+from .scaling import BOUNDS, COLLAPSE_RANGE, FiniteSizeScaling
 from .table import SYSTEM_KEYS, curves, missing, samples, sweeps
 
 #: Figure file formats.
@@ -156,6 +156,11 @@ def _scaling(a: Results, sweep: pd.DataFrame, opt: Options) -> None:
                             coarse=opt.coarse, nu=opt.nu)
     a.fss = fss.run(opt.n_bootstrap, opt.seed).results
     nu = a.fss.estimates.get("nu", Estimate(np.nan, np.nan)).value
+    lo, hi = BOUNDS["a"]
+    if a.fss.nu_source == "collapse" and np.isfinite(nu) and not lo * 1.001 < 1 / nu < hi / 1.001:
+        a.notes.append(f"the collapse did not determine nu: its 1/nu = {1 / nu:.3g} lies on the "
+                       f"bound of the search ({lo:g}, {hi:g}); more sizes or samples are needed, "
+                       "or fix nu (--nu, e.g. from hyperscaling)")
     if np.isfinite(nu):
         a.self_averaging = SelfAveraging(sweep, nu, opt.off_critical).run(
             opt.n_bootstrap, opt.seed).results

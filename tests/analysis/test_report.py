@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from synthetic import bending_ensemble, central_ensemble
 
-from lmpfiber.analysis.pipeline import Options
+from lmpfiber.analysis.pipeline import Options, analyze
 from lmpfiber.analysis.report import report
 from lmpfiber.analysis.report_text import pm
 
@@ -149,3 +149,16 @@ def test_the_report_states_the_cost_and_code_of_its_table(tmp_path):
     (math.nan, 0.1, "—"), (0.25, 0.0, "0.25")])
 def test_values_are_written_with_the_digits_their_error_allows(value, error, text):
     assert pm(value, error) == text
+
+
+def test_a_collapse_that_does_not_determine_nu_says_so():
+    """The same curves labelled W = 16 and W = 32 collapse best without any W scaling: 1/nu
+    runs to the bound of its search and the notes say nu is not determined."""
+    small = central_ensemble((16,), 4, seed=3)
+    a = analyze(pd.concat([small, small.assign(W=32)], ignore_index=True),
+                Options(n_bootstrap=4, formats=("png",)))
+    assert a.fss.estimates["nu"].value == pytest.approx(20.0, rel=1e-6)
+    assert any(n.startswith("the collapse did not determine nu: its 1/nu = 0.05 lies on the "
+                            "bound of the search (0.05, 3)") for n in a.notes)
+    full = analyze(central_ensemble((16, 32), 4, seed=21), Options(n_bootstrap=4))
+    assert not any("did not determine nu" in n for n in full.notes)
