@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import os
 import platform
 import socket
@@ -18,6 +17,7 @@ from ..models import lookup
 from ..physics.network import Network
 from ..protocol import PHASES, BendingRun, CriticalStrain, Protocol, SampleRun
 from ..provenance import code_digest
+from .settings import generator_keywords
 
 
 def _network_entry(network: Network, model: dict[str, Any]) -> dict[str, Any]:
@@ -30,9 +30,9 @@ def _network_entry(network: Network, model: dict[str, Any]) -> dict[str, Any]:
 def option_defaults(model: str) -> dict[str, Any]:
     """The default value of each registered option of ``model`` (its generator's keyword
     defaults), so that a record names every option, given or not."""
-    signature = inspect.signature(lookup(model).generator).parameters
-    return {o.keyword: signature[o.keyword].default for o in lookup(model).options
-            if o.keyword in signature}
+    defaults = generator_keywords(model, {})
+    return {o.keyword: defaults[o.keyword] for o in lookup(model).options
+            if o.keyword in defaults}
 
 
 def _versions() -> dict[str, str]:
