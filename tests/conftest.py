@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 # One BLAS thread: scipy's L-BFGS-B (the reference engine) makes many tiny BLAS calls, and
 # threaded OpenBLAS on a busy 2-core machine makes them ~10x slower. Set before numpy loads.
@@ -12,6 +13,29 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import pytest  # noqa: E402
 
 from lmpfiber.models import triangular
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@pytest.fixture(scope="session", autouse=True)
+def no_segments_left_behind():
+    """Remove the MPICH segments of the processes the tests SIGKILL (a killed process cannot
+    remove its own ``/dev/shm/mpich_shm_<pid>_0``), so that the suite leaves /dev/shm as it
+    found it."""
+    shm = Path("/dev/shm")
+    before = set(shm.glob("mpich_shm_*")) if shm.is_dir() else set()
+    yield
+    for path in set(shm.glob("mpich_shm_*")) - before if shm.is_dir() else ():
+        if not _alive(int(path.name.split("_")[2], 16)):
+            path.unlink(missing_ok=True)
 
 
 @pytest.fixture(scope="session")

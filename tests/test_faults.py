@@ -153,6 +153,27 @@ def test_no_exit_path_leaks_the_mpich_segment(case, tmp_path):
     assert _segments(child.pid) == []
 
 
+STALE = """
+    import os, pathlib
+    from lmpfiber.engines.lammps.library import new_instance
+    # a dead process of this pid left its segment (a 1-byte stand-in: MPI_Init cannot map it)
+    stale = pathlib.Path(f"/dev/shm/mpich_shm_{os.getpid():x}_0")
+    stale.write_bytes(b"x")
+    lmp = new_instance()
+    lmp.command("units lj")
+    print(stale.stat().st_size > 1)  # MPI's own segment, in place of the stale one
+"""
+
+
+@pytest.mark.skipif(not SHM.is_dir(), reason="MPICH's segments live in /dev/shm")
+def test_a_segment_left_by_a_dead_process_of_the_same_pid_does_not_stop_mpi():
+    child = _child(STALE)
+    out, err = child.communicate()
+    assert child.returncode == 0, err
+    assert out.split() == ["True"]
+    assert _segments(child.pid) == []
+
+
 @pytest.mark.skipif(not SHM.is_dir(), reason="MPICH's segments live in /dev/shm")
 @pytest.mark.parametrize("how", ["lmpfiber error", "SIGINT", "SIGTERM"])
 def test_no_command_exit_leaks_the_mpich_segment(how, tmp_path):

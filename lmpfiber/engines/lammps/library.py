@@ -8,7 +8,10 @@ is needed.
 MPI is finalized once, when the process exits (:func:`atexit.register`, run on a normal exit,
 an uncaught exception, Ctrl-C, and the command line's SIGTERM): every LAMMPS instance still
 open is closed first. Without it each process leaves MPICH's 1 MB shared-memory segment
-``/dev/shm/mpich_shm_<pid>_0`` behind. A process killed by SIGKILL cannot clean up.
+``/dev/shm/mpich_shm_<pid>_0`` behind. A process killed by SIGKILL cannot clean up; a later
+process that happens to get the same pid (Linux reuses pids, by default below 32768) would then
+fail in ``MPI_Init``, so a segment named for this process's pid found before MPI starts -- its
+owner is dead, since no two live processes share a pid -- is removed first.
 """
 
 from __future__ import annotations
@@ -20,11 +23,14 @@ import os
 import sys
 import weakref
 from importlib import metadata
+from pathlib import Path
 from types import ModuleType
 
 from ...errors import LammpsUnavailableError
 
 _MPI_SONAME = "libmpi.so.12"
+#: Where MPICH keeps its shared-memory segments, ``mpich_shm_<pid in hex>_<n>``.
+SHM = Path("/dev/shm")
 
 
 def _mpich_library() -> str | None:
@@ -67,6 +73,8 @@ _LIBRARY: list = []
 def new_instance(cmdargs: list[str] | None = None):
     """A new ``lammps.lammps`` instance (screen off unless ``cmdargs`` say otherwise)."""
     mod = lammps_module()
+    if not _LIBRARY:
+        remove_stale_segments()
     try:
         lmp = mod.lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"]
                          + list(cmdargs or []))
@@ -79,6 +87,13 @@ def new_instance(cmdargs: list[str] | None = None):
         atexit.register(finalize)
     _INSTANCES.add(lmp)
     return lmp
+
+
+def remove_stale_segments() -> None:
+    """Remove MPICH's segments named for this process's pid, left by a dead process of the
+    same pid (call before MPI starts: afterwards they are this process's own)."""
+    for path in SHM.glob(f"mpich_shm_{os.getpid():x}_*"):
+        path.unlink(missing_ok=True)
 
 
 def finalize() -> None:
