@@ -321,9 +321,12 @@ def jam(*, W: int, seed: int, dim: int = 2) -> tuple[float, Network]:
 
 
 @register("packing", Option("dim", "packing: dimension (default 2)", int, choices=(2, 3)),
+          Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
+                                "order; the final z lies above the target)", None),
           summary="contact network of a jammed bidisperse packing (2D or 3D)",
           memory=lambda p: 40e6 + 20e3 * p["W"] ** p["dim"])  # LAMMPS + per particle, bytes
-def packing(*, W: int, seed: int, dim: int = 2, z: float | None = None) -> Network:
+def packing(*, W: int, seed: int, dim: int = 2, z: float | None = None,
+            prune_after: bool = False) -> Network:
     """Jammed-packing-derived network of W^dim bidisperse particles (module docstring).
 
     W     integer >= 4: box side (length units), W^dim particles (mean spacing 1)
@@ -331,11 +334,15 @@ def packing(*, W: int, seed: int, dim: int = 2, z: float | None = None) -> Netwo
     dim   2 (disks) or 3 (spheres)
     z     target connectivity in (0, z_max] (z_max ~ 2 dim: the contact network at jamming);
           None keeps the undiluted contact network
+    prune_after  cut bonds until z, then prune dangling bonds (the paper's order, the final
+          z lies above the target); default: each cut's dangling cascade is removed at once,
+          so that the final z is the target
 
     The nodes are the non-rattler particle centres, the bonds their contacts (fiber id -1).
     Dilution to ``z`` uses :func:`dilute` with its own random stream (seeded from ``seed``).
     """
     _, network = jam(W=W, seed=seed, dim=dim)
     if z is not None:
-        network = dilute(network, z=z, rng=np.random.default_rng([seed, 1]))
+        network = dilute(network, z=z, rng=np.random.default_rng([seed, 1]),
+                         prune_after=prune_after)
     return prune_dangling(network)

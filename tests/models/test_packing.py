@@ -143,6 +143,15 @@ def test_packing_dilution_and_reproducibility():
     assert MODELS["packing"].generator is packing
 
 
+def test_prune_after_reaches_z_on_the_diluted_contacts_then_prunes():
+    """The paper's order: cut to z on the contact network, then prune; z ends above target,
+    with no dangling bond, and the default order is unchanged by the option's existence."""
+    later = packing(W=12, seed=3, z=3.3, prune_after=True)
+    assert later.z > 3.3 + 2 / later.n_nodes
+    assert np.bincount(later.bonds.ravel(), minlength=later.n_nodes).min() >= 2
+    assert packing(W=12, seed=3, z=3.3, prune_after=False) == packing(W=12, seed=3, z=3.3)
+
+
 @pytest.mark.parametrize("kwargs, name", [({"W": 3}, "W"), ({"W": 8.0}, "W"), ({"W": True}, "W"),
                                           ({"W": 8, "dim": 1}, "dim"),
                                           ({"W": 8, "z": 4.5}, "z")])
