@@ -131,3 +131,37 @@ def test_continuation_refuses_a_stressed_start_and_projects_a_near_floppy_one(ne
     near = net.positions.ravel() + 1e-7 * np.random.default_rng(4).standard_normal(c.size)
     x, ok, _ = project(c, MinimumNorm(c), near, 0.0, 1e-12, 10)
     assert ok and np.abs(c.residual(x, 0.0)).max() <= 1e-12
+
+
+@pytest.mark.parametrize("escapes", [0, 2])
+def test_a_fold_called_unstable_is_passed_at_most_escapes_times(monkeypatch, escapes):
+    """A fold that is not prestress stable is sheared by ``excess`` and relaxed, and the
+    branch followed on, at most ``escapes`` times; the zigzag chain has one fold only (pulled
+    straight), so every pass ends on it again and the result is that fold, still reported
+    unstable, with the factorizations of every pass counted."""
+    from lmpfiber.solvers import critical_state
+    from lmpfiber.solvers.fold import FoldSettings
+
+    net, real = zigzag_chain(), critical_state.critical_response
+    polished = []
+
+    def unstable(*args, **kwargs):
+        tensions, modulus, _, imbalance = real(*args, **kwargs)
+        return tensions, modulus, False, imbalance
+
+    def polish(*args, **kwargs):
+        polished.append(args[2])
+        return polish_bonds(*args, **kwargs)
+
+    stable = find_fold(net, net.positions, 0.0, 1)
+    monkeypatch.setattr(critical_state, "critical_response", unstable)
+    monkeypatch.setattr(critical_state, "polish_bonds", polish)
+    fold = find_fold(net, net.positions, 0.0, 1, settings=FoldSettings(escapes=escapes))
+    assert not fold.stable
+    assert fold.gamma == pytest.approx(stable.gamma, abs=1e-9)
+    assert fold.modulus == pytest.approx(stable.modulus, rel=1e-6)
+    assert 0 < len(polished) <= escapes if escapes else not polished
+    assert (fold.factorizations > stable.factorizations) == bool(polished)
+    for box in polished:  # sheared by excess = 1e-6 beyond the fold (tilt modulo Lx)
+        shift = (box.tilts[0] - stable.gamma * net.box.lengths[1]) % net.box.lengths[0]
+        assert shift == pytest.approx(1e-6 * net.box.lengths[1], rel=1e-3)
