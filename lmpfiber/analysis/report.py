@@ -28,7 +28,7 @@ from .published import difference, published_for
 from .report_figures import draw_figures
 from .report_text import COMPARED, markdown
 from .style import save
-from .table import load_table
+from .table import Source, load_table
 
 NAN = Estimate(float("nan"), float("nan"))
 
@@ -175,14 +175,15 @@ def table_digest(table: pd.DataFrame) -> str:
     return h.hexdigest()[:16]
 
 
-def report(source: str | os.PathLike | pd.DataFrame, out: str | os.PathLike,
+def report(source: Source | list[Source], out: str | os.PathLike,
            options: Options | None = None) -> dict:
     """Write the report of ``source`` into the folder ``out``.
 
     Parameters
     ----------
     source
-        A tidy table: DataFrame, ``.parquet``/``.csv`` file, or study store folder.
+        A tidy table: DataFrame, ``.parquet``/``.csv`` file, or study store folder; or a list
+        of them, analysed as one table (:func:`lmpfiber.analysis.table.load_table`).
     out
         Output folder (created): ``report.md``, ``summary.json``, ``fig*.png``/``.pdf``.
     options

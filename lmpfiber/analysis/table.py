@@ -35,14 +35,18 @@ SAMPLE_COLUMNS = ("z_network", "mu", "rho", "n_nodes", "n_bonds", "gamma_c", "K_
 PER_DECADE = 8
 
 
-def load_table(source: str | os.PathLike | pd.DataFrame) -> pd.DataFrame:
+Source = str | os.PathLike | pd.DataFrame
+
+
+def load_table(source: Source | list[Source] | tuple[Source, ...]) -> pd.DataFrame:
     """Read the tidy table from a DataFrame, a Parquet or CSV file, or a study store folder.
 
     Parameters
     ----------
     source
         A DataFrame (copied), a ``.parquet``/``.csv`` file, or a folder read with
-        :func:`lmpfiber.records.load_records`.
+        :func:`lmpfiber.records.load_records`; or a list of them, concatenated (a curve, keyed
+        by :data:`CURVE_KEYS`, may come from one source only).
 
     Returns
     -------
@@ -52,6 +56,8 @@ def load_table(source: str | os.PathLike | pd.DataFrame) -> pd.DataFrame:
         "unknown", ``dim`` 2 and ``z`` NaN where absent), and ``excess`` =
         direction (gamma - gamma_c) where only ``gamma`` is given.
     """
+    if isinstance(source, (list, tuple)):
+        return _concatenated([load_table(part) for part in source])
     if isinstance(source, pd.DataFrame):
         table = source.copy()
     else:
@@ -77,6 +83,18 @@ def load_table(source: str | os.PathLike | pd.DataFrame) -> pd.DataFrame:
     if "excess" not in table and "gamma" in table:
         table["excess"] = table["direction"] * (table["gamma"] - table["gamma_c"])
     return table
+
+
+def _concatenated(tables: list[pd.DataFrame]) -> pd.DataFrame:
+    if not tables:
+        raise DataFileError("source: an empty list of tables")
+    keys = [t[list(CURVE_KEYS)].drop_duplicates().assign(part=i) for i, t in enumerate(tables)]
+    shared = pd.concat(keys).duplicated(subset=list(CURVE_KEYS), keep=False)
+    if shared.any():
+        first = pd.concat(keys)[shared].iloc[0]
+        raise DataFileError("source: the same curve is in two of the tables ("
+                            + ", ".join(f"{k} = {first[k]}" for k in CURVE_KEYS) + ")")
+    return pd.concat(tables, ignore_index=True)
 
 
 def _read(path: Path) -> pd.DataFrame:

@@ -1,4 +1,4 @@
-"""``lmpfiber report SOURCE -o OUT``: the paper's fits and figures from a study store or table.
+"""``lmpfiber report SOURCE... -o OUT``: the paper's fits and figures from study stores or tables.
 
 A thin layer over :func:`lmpfiber.analysis.report.report`; hooked into the command line by
 :func:`register`.
@@ -26,8 +26,10 @@ def register(sub) -> None:
     p = sub.add_parser("report", help="ensemble statistics, exponents with bootstrap errors, "
                                       "collapses and the paper's figures of a study store or "
                                       "a table of relaxed states")
-    p.add_argument("source", type=Path,
-                   help="study store folder, or a .parquet/.csv table (one row per state)")
+    p.add_argument("source", type=Path, nargs="+",
+                   help="study store folder, or a .parquet/.csv table (one row per state); "
+                        "several are analysed as one table (e.g. one per model: Fig. 7b "
+                        "compares them, the exponents are those of the largest system)")
     add_output(p, "folder to write report.md, summary.json and the figures into",
                folder=True)
     p.add_argument("--bootstrap", type=int, default=N_RESAMPLES,
@@ -62,7 +64,7 @@ def run(args: argparse.Namespace) -> None:
                           formats=tuple(f.strip() for f in args.formats.split(",") if f.strip()))
     except ParameterError as exc:
         raise exc.renamed(FLAGS.get(exc.name, exc.name)) from None
-    s = report(args.source, args.output, options)
+    s = report(args.source[0] if len(args.source) == 1 else args.source, args.output, options)
     print(f"wrote {args.output / 'report.md'}, summary.json and {len(s['figures'])} figures")
     for key in ("f", "nu", "lambda", "phi", "Kc_over_rho_inf"):
         if s.get(key) is not None:

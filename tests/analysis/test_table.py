@@ -47,6 +47,19 @@ def test_load_table_errors_name_the_source(tmp_path):
         load_table(tmp_path / "t.txt")
 
 
+def test_a_list_of_tables_is_one_table_and_a_curve_may_come_from_one_only(tmp_path):
+    packing = _table().assign(model="packing")
+    packing.to_parquet(tmp_path / "p.parquet", index=False)
+    both = load_table([_table(), tmp_path / "p.parquet"])
+    assert len(both) == 2 * len(packing)
+    pd.testing.assert_frame_equal(both[both["model"] == "packing"].reset_index(drop=True),
+                                  load_table(packing))
+    with pytest.raises(DataFileError, match="same curve is in two of the tables.*seed = 1"):
+        load_table([_table(), _table()])
+    with pytest.raises(DataFileError, match="an empty list"):
+        load_table([])
+
+
 def test_a_folder_is_read_by_load_records(tmp_path, monkeypatch):
     seen = []
 
