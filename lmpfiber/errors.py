@@ -86,6 +86,11 @@ class ConvergenceError(SimulationError):
     """A minimization did not reach its force tolerance."""
 
 
+class MinimumImageError(SimulationError):
+    """A relaxed bond reached half the box width: its periodic image is ambiguous under the
+    minimum-image convention (a network torn apart at large strain, or a box too small)."""
+
+
 class NonFiniteError(SimulationError):
     """A relaxation gave a NaN or infinite energy, stress or position."""
 

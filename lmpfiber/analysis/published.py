@@ -34,6 +34,9 @@ PUBLISHED: tuple[Published, ...] = (
     Published("nu", (_TRI_F[0] + 2) / 2, _TRI_F[1] / 2,
               "Sec. III, Fig. 4: nu from hyperscaling f = d nu - 2 with f = 0.79 +- 0.07",
               derived=True),
+    Published("f_hyperscaling", *_TRI_F, "Sec. III, Figs. 8b and 9a, nu from hyperscaling"),
+    Published("nu_hyperscaling", (_TRI_F[0] + 2) / 2, _TRI_F[1] / 2,
+              "Sec. III: hyperscaling nu = (f + 2)/2 with f = 0.79 +- 0.07", derived=True),
     Published("phi", *_TRI_PHI, "Sec. III, Fig. A13b inset (W = 100, kappa~ = 1e-5)"),
     Published("lambda", _TRI_PHI[0] - _TRI_F[0], math.hypot(_TRI_PHI[1], _TRI_F[1]),
               "Sec. III: lambda = phi - f with phi = 2.64 +- 0.12, f = 0.79 +- 0.07",
@@ -57,6 +60,10 @@ PUBLISHED: tuple[Published, ...] = (
               model="packing"),
     Published("nu", 1.425, 0.025, "Sec. III: hyperscaling nu = (f + 2)/2 with f = 0.85 +- 0.05",
               model="packing", derived=True),
+    Published("f_hyperscaling", 0.85, 0.05, "Sec. III, Fig. 9b (2D packing-derived, z = 3.3), "
+              "nu from hyperscaling", model="packing"),
+    Published("nu_hyperscaling", 1.425, 0.025, "Sec. III: hyperscaling nu = (f + 2)/2 with "
+              "f = 0.85 +- 0.05", model="packing", derived=True),
     Published("f", 0.84, 0.13, "Appendix, Fig. A10 (3D packing-derived, W = 20, 40 samples)",
               model="packing", dim=3),
     Published("nu", (0.84 + 2) / 3, 0.13 / 3,

@@ -13,9 +13,11 @@ from typing import Callable
 #: Summary keys of the values table and their description, in order.
 COMPARED: tuple[tuple[str, str], ...] = (
     ("f", "f: mean of per-curve fits of K - K_c in 1 < Dgamma W^(1/nu) < 30"),
+    ("f_hyperscaling", "f: the same, in the window of nu = (f + 2)/d (the paper's way)"),
     ("f_ensemble", "f: fit of the ensemble mean of K - K_c in the same window"),
     ("f_collapse", "f: W exponent f/nu of the K - K_c collapse, times nu"),
     ("nu", "nu: collapse of K - K_c and dGamma (or hyperscaling, see nu_source)"),
+    ("nu_hyperscaling", "nu: (f + 2)/d, self-consistent with the f of its window"),
     ("lambda", "lambda: W exponent lambda/nu of the dGamma collapse, times nu"),
     ("phi", "phi: f - slope of K below gamma_c per curve (ensemble f)"),
     ("phi_own_f", "phi: the same with each sample's own f"),

@@ -61,8 +61,9 @@ class FiniteSizeScaling:
 
     After :meth:`run`, ``results`` holds Estimates (``nu``, ``f``, ``f_ensemble``,
     ``f_collapse``, ``lambda``, ``q1``.., ``hyperscaling_f`` = f - (d nu - 2), ``f_W<W>``,
-    ``f_fixed_W<W>``), ``nu_source`` ("collapse", "hyperscaling" or "fixed"),
-    ``collapse_quality`` (S of each collapse at the optimum), ``per_curve`` (f of every curve
+    ``f_fixed_W<W>``; with a collapse also ``nu_hyperscaling`` and ``f_hyperscaling``, nu and
+    f self-consistent with hyperscaling as the paper takes them), ``nu_source``
+    ("collapse", "hyperscaling" or "fixed"), ``collapse_quality`` (S of each collapse at the optimum), ``per_curve`` (f of every curve
     in both windows), ``means`` (the collapse data by W: Dgamma, mean, sem) and ``ensemble``
     (column -> (Dgamma, {W: Mean}) of ``dK`` = K - K_c, ``dGamma``, ``M1``..``M3``), which the
     figures draw.
@@ -159,6 +160,10 @@ class FiniteSizeScaling:
                 out["f_collapse" if s == "K" else "lambda"] = (
                     -theta[1 + i] if s == "K" else theta[1 + i]) / theta[0]
                 out[f"S_{s}"] = quality[i]
+            if "dK" in self.curves:  # the paper's way, beside the collapse's
+                out["nu_hyperscaling"] = nu_h = self._hyperscaling_nu(positions)
+                out["f_hyperscaling"] = (nanmean(self.per_curve_f(nu_h, positions)["f_size"])
+                                         if np.isfinite(nu_h) else float("nan"))
         elif self.nu_fixed is not None:
             out["nu"] = float(self.nu_fixed)
         elif "dK" in self.curves:

@@ -7,7 +7,9 @@
   s sigma_s >= threshold + ``settle_margin`` f / l^(dim-1)) is kept as it is, its row
   ``converged = False`` and ``K`` NaN, and the sweep goes on from it (near a saddle FIRE and
   Newton can crawl above ftol for 1e6 iterations while the stress is known to 4 digits). A
-  sweep step that neither converges nor resolves its stress ends that sweep, not the sample.
+  sweep step that neither converges nor resolves its stress ends that sweep, not the sample;
+  so does one that stretches a bond to half the box width (``MinimumImageError``: a network
+  torn apart at large strain, whose periodic images are no longer defined).
 * **K_c = K at gamma_c+** (:func:`critical_modulus`): the one-sided difference between the two
   converged sweep points nearest gamma_c (Dgamma = 1e-6 and 1.33e-6 by default). It uses
   rigid states only, so the small error of gamma_c does not enter; its bias is
@@ -20,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, MinimumImageError
 from ..physics.shear import differential_modulus
 from .runner import Runner
 
@@ -35,7 +37,7 @@ def sweep_from(runner: Runner, direction: int, gamma_c: float, excess: np.ndarra
         try:
             step, _ = runner.relaxed(gamma_c + direction * float(d), "sweep", direction,
                                      resolved=True)
-        except ConvergenceError as err:  # gamma_c and the states relaxed so far stand
+        except (ConvergenceError, MinimumImageError) as err:  # gamma_c, states so far stand
             return at_critical, str(err)
         if step.converged:
             converged += 1

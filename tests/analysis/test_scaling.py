@@ -10,7 +10,8 @@ from lmpfiber.analysis.scaling import FiniteSizeScaling
 from lmpfiber.analysis.table import load_table, sweeps
 
 TRUE = {"nu": 1.4, "f": 0.8, "f_ensemble": 0.8, "f_collapse": 0.8, "lambda": 1.8,
-        "q1": 1.3, "q2": 2.5, "q3": 3.7, "hyperscaling_f": 0.0}
+        "q1": 1.3, "q2": 2.5, "q3": 3.7, "hyperscaling_f": 0.0, "nu_hyperscaling": 1.4,
+        "f_hyperscaling": 0.8}
 
 
 def _fss(n_seeds, seed=0, Ws=(16, 32, 64), n_resamples=30, **kw):
@@ -40,6 +41,9 @@ def test_exponents_are_recovered_within_their_bootstrap_errors(large):
     assert est["f"].value == pytest.approx(0.8, abs=0.01)
     assert est["lambda"].value == pytest.approx(1.8, abs=0.1)
     assert large.collapse_quality["K"] < 3 and large.collapse_quality["dGamma"] < 5
+    # the paper's way beside the collapse: nu = (f + 2)/d with the f of nu's own window
+    assert est["nu_hyperscaling"].value == pytest.approx(
+        (est["f_hyperscaling"].value + 2) / 2, abs=1e-5)
 
 
 def test_errors_shrink_with_more_samples(small, large):

@@ -13,7 +13,8 @@ import pytest
 from lmpfiber.engines.base import StepResult
 from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.engines.reference import ReferenceShear
-from lmpfiber.errors import ConvergenceError, DataFileError, MixedCodeWarning, ParameterError
+from lmpfiber.errors import (ConvergenceError, DataFileError, MinimumImageError,
+                             MixedCodeWarning, ParameterError)
 from lmpfiber.models import triangular
 from lmpfiber.physics.conventions import force_floor
 from lmpfiber.physics.network import Box, Network
@@ -279,6 +280,38 @@ def test_unconverged_sweep_state_with_resolved_stress_is_kept(small, point):
     strict = run_sample(Analytic(small, 0.05, 0.1, unconverged={10 + point: 5}),
                         Protocol(retries=2, bisections=3, excess_min=1e-3, keep_resolved=False, settle=None))
     assert "(sweep) not converged after 3 runs" in strict.critical[1].sweep_stop
+
+
+class _Torn(Analytic):
+    """The k-th step_to stretches a bond to half the box width (a network torn apart)."""
+
+    def __init__(self, *args, torn: int, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.torn = torn
+
+    def step_to(self, gamma: float, loosen: float = 1.0) -> StepResult:
+        result = super().step_to(gamma, loosen)
+        if len(self.steps) == self.torn:
+            raise MinimumImageError("a bond stretched to 3.1, half the box width (6) or more",
+                                    gamma=gamma)
+        return result
+
+
+def test_a_bond_at_half_the_box_width_ends_that_sweep_and_keeps_the_rest(small):
+    protocol = Protocol(retries=0, bisections=3, excess_min=1e-3, settle=None)
+    whole = run_sample(Analytic(small, 0.05, 0.1), protocol)
+    # step_to 1-6 bracket, 7-9 bisect, 10.. the positive sweep: its third point tears
+    run = run_sample(_Torn(small, 0.05, 0.1, torn=12), protocol)
+    pos, neg = run.critical[1], run.critical[-1]
+    assert pos.sweep_stop.startswith("a bond stretched to 3.1") and neg.sweep_stop is None
+    assert pos.gamma_c == whole.critical[1].gamma_c and pos.K_c == whole.critical[1].K_c
+    sweep = run.table[(run.table["phase"] == "sweep") & (run.table["direction"] == 1)]
+    assert len(sweep) == 2
+    pd.testing.assert_frame_equal(
+        run.table[run.table["direction"] == -1].drop(columns=["seconds", "cpu_seconds"])
+        .reset_index(drop=True),
+        whole.table[whole.table["direction"] == -1].drop(columns=["seconds", "cpu_seconds"])
+        .reset_index(drop=True))
 
 
 def test_unconverged_sweep_step_ends_that_sweep_and_keeps_the_rest(small):

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from ...physics.conventions import MU, force_floor, stress_from_pressure, strain_from_tilt
-from ...errors import (LammpsError, LostAtomsError, ParameterError, SimulationError,
-                       check_range, check_type)
+from ...errors import (LammpsError, LostAtomsError, MinimumImageError, ParameterError,
+                       SimulationError, check_range, check_type)
 from ...io import write_data
 from ...io.data_codec import data_class
 from ...io.trajectory_files import TrajectoryFiles
@@ -188,10 +188,10 @@ class LammpsShear:
                                  f"{self.comm_cutoff:.6g}: LAMMPS may have lost it; raise "
                                  "comm_cutoff", gamma=self._gamma, minimizer=m)
         if longest >= 0.5 * box.min_width:
-            raise SimulationError(f"a bond stretched to {longest:.6g}, half the box width "
-                                  f"{box.min_width:.6g} or more: its periodic image is "
-                                  "ambiguous (minimum-image convention); use a larger network",
-                                  gamma=self._gamma, minimizer=m)
+            raise MinimumImageError(f"a bond stretched to {longest:.6g}, half the box width "
+                                    f"({box.min_width:.6g}) or more: its periodic image is "
+                                    "ambiguous (minimum-image convention); use a larger "
+                                    "network", gamma=self._gamma, minimizer=m)
         self._stale = False
         lmp = lammps_module()
         p = np.array(self._lmp.numpy.extract_compute("lmpf_p", lmp.LMP_STYLE_GLOBAL,
