@@ -1,7 +1,7 @@
 """The reproduction tables of docs/reproduction.md, from the committed results alone.
 
 Reads ``results/<study>/summary.json`` (written by ``lmpfiber report``) and, for the dilution
-order, ``results/<study>/table.parquet``; prints the markdown that docs/reproduction.md holds
+order and gamma_c against z, ``results/<study>/table.parquet``; prints the markdown that docs/reproduction.md holds
 between its ``reproduction:begin`` and ``reproduction:end`` markers (``--check``: exit 1 if
 the page differs, ``--write``: replace the block).
 
@@ -28,6 +28,8 @@ BEGIN, END = "<!-- reproduction:begin -->", "<!-- reproduction:end -->"
 #: The dilution-order comparison: the default convention's study and the paper's order.
 ORDERS = (("dilution-order", "z of the pruned network (default)"),
           ("triangular", "z of the diluted lattice, then pruned (prune_after)"))
+#: The study of gamma_c against z (paper Fig. A3).
+CONNECTIVITY = "connectivity"
 
 
 def summaries(results: Path) -> dict[str, dict]:
@@ -124,13 +126,48 @@ def dilution_order(results: Path) -> str:
     return "\n".join(lines) + "\n\n" + "; ".join(tests) + "."
 
 
+def _per_network(table: pd.DataFrame) -> pd.DataFrame:
+    """|gamma_c| and z_network per network (W, target z, seed), the directions averaged."""
+    return samples(table).groupby(["W", "z", "seed"])[["z_network", "abs_gamma_c"]].mean()
+
+
+def connectivity(results: Path) -> str:
+    """<|gamma_c|> by target z, the slope d|gamma_c|/dz_network of a least-squares line through
+    the networks (directions averaged), and the shift of gamma_c it predicts for the
+    dilution order's shift of z (beside the measured one)."""
+    path = results / CONNECTIVITY / "table.parquet"
+    if not path.exists():
+        return "(the connectivity table is missing)"
+    per = _per_network(load_table(path)).reset_index()
+    lines = ["| W | target z | networks | <z_network> | <\\|γc\\|> |", "|---|---|---|---|---|"]
+    for (W, z), part in per.groupby(["W", "z"]):
+        lines.append(f"| {W} | {z:g} | {len(part)} | {part['z_network'].mean():.3f} | "
+                     f"{pm(part['abs_gamma_c'].mean(), part['abs_gamma_c'].sem())} |")
+    fit = stats.linregress(per["z_network"], per["abs_gamma_c"])
+    text = (f"Least squares over the {len(per)} networks: d<|γc|>/dz = "
+            f"{pm(fit.slope, fit.stderr)}, |γc| = 0 at z = "
+            f"{-fit.intercept / fit.slope:.2f}.")
+    orders = [results / study / "table.parquet" for study, _ in ORDERS]
+    if all(p.exists() for p in orders):
+        a, b = (_per_network(load_table(p)) for p in orders)
+        common = a.index.droplevel("z").intersection(b.index.droplevel("z"))
+        a, b = (x.droplevel("z").loc[common] for x in (a, b))
+        dz = float(b["z_network"].mean() - a["z_network"].mean())
+        shift = b["abs_gamma_c"] - a["abs_gamma_c"]
+        text += (f" The dilution order moves z_network by {dz:+.3f} (table above), which this "
+                 f"slope turns into a shift of |γc| of {pm(fit.slope * dz, fit.stderr * abs(dz))}"
+                 f"; measured on the same networks: {pm(shift.mean(), shift.sem())}.")
+    return "\n".join(lines) + "\n\n" + text
+
+
 def block(results: Path) -> str:
     """The generated part of docs/reproduction.md."""
     found = summaries(results)
     return "\n\n".join([BEGIN, "### What was run", provenance_table(found),
                         "### The critical point by size", critical_by_size(found),
                         "### Fitted and published values", values_table(found),
-                        "### Dilution order", dilution_order(results), END])
+                        "### Dilution order", dilution_order(results),
+                        "### γc against z", connectivity(results), END])
 
 
 def main() -> None:
