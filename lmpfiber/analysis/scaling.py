@@ -61,8 +61,8 @@ class FiniteSizeScaling:
 
     After :meth:`run`, ``results`` holds Estimates (``nu``, ``f``, ``f_ensemble``,
     ``f_collapse``, ``lambda``, ``q1``.., ``hyperscaling_f`` = f - (d nu - 2), ``f_W<W>``,
-    ``f_fixed_W<W>``; with a collapse also ``nu_hyperscaling`` and ``f_hyperscaling``, nu and
-    f self-consistent with hyperscaling as the paper takes them), ``nu_source``
+    ``f_fixed_W<W>``, ``nu_hyperscaling`` and ``f_hyperscaling``: nu and f self-consistent
+    with hyperscaling, as the paper takes them, whatever nu the rest uses), ``nu_source``
     ("collapse", "hyperscaling" or "fixed"), ``collapse_quality`` (S of each collapse at the optimum), ``per_curve`` (f of every curve
     in both windows), ``means`` (the collapse data by W: Dgamma, mean, sem) and ``ensemble``
     (column -> (Dgamma, {W: Mean}) of ``dK`` = K - K_c, ``dGamma``, ``M1``..``M3``), which the
@@ -153,6 +153,7 @@ class FiniteSizeScaling:
 
     def _estimates(self, positions=None, start=None) -> dict[str, float]:
         out: dict[str, float] = {}
+        paper = self._hyperscaling_nu(positions) if "dK" in self.curves else None
         if self.sets:
             theta, quality = self._collapse(positions, start)
             out["nu"] = 1.0 / theta[0]
@@ -160,17 +161,17 @@ class FiniteSizeScaling:
                 out["f_collapse" if s == "K" else "lambda"] = (
                     -theta[1 + i] if s == "K" else theta[1 + i]) / theta[0]
                 out[f"S_{s}"] = quality[i]
-            if "dK" in self.curves:  # the paper's way, beside the collapse's
-                out["nu_hyperscaling"] = nu_h = self._hyperscaling_nu(positions)
-                out["f_hyperscaling"] = (nanmean(self.per_curve_f(nu_h, positions)["f_size"])
-                                         if np.isfinite(nu_h) else float("nan"))
         elif self.nu_fixed is not None:
             out["nu"] = float(self.nu_fixed)
-        elif "dK" in self.curves:
-            out["nu"] = self._hyperscaling_nu(positions)
+        elif paper is not None:
+            out["nu"] = paper
         else:
             return out
         out.update(self._window_exponents(out["nu"], positions))
+        if paper is not None:  # the paper's nu, beside whichever the rest uses
+            out["nu_hyperscaling"] = paper
+            out["f_hyperscaling"] = (nanmean(self.per_curve_f(paper, positions)["f_size"])
+                                     if np.isfinite(paper) else float("nan"))
         return out
 
     def _window_exponents(self, nu: float, positions=None) -> dict[str, float]:

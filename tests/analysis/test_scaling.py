@@ -68,6 +68,7 @@ def test_one_size_takes_nu_from_hyperscaling():
     assert nu == pytest.approx((f + 2) / 2, abs=1e-5)
     assert f == pytest.approx(0.8, abs=0.02)
     assert "lambda" not in r.estimates and r.collapse_quality == {}
+    assert (r.estimates["nu_hyperscaling"].value, r.estimates["f_hyperscaling"].value) == (nu, f)
 
 
 def test_a_fixed_nu_is_kept():
