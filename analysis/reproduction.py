@@ -83,6 +83,20 @@ def critical_by_size(found: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def kc_by_model(found: dict[str, dict]) -> str:
+    """<K_c/rho> by W and its 1/W -> 0 extrapolation for every study at kappa = 0 (Fig. 7b)."""
+    lines = ["| study | system | <K_c/ρ> by W | extrapolated to 1/W → 0 |", "|---|---|---|---|"]
+    for name, s in found.items():
+        means, sems = s.get("Kc_over_rho_mean_by_W") or {}, s.get("Kc_over_rho_sem_by_W") or {}
+        if not means:
+            continue
+        by_W = ", ".join(f"{W}: {pm(means[W], sems.get(W))}" for W in means)
+        sys_ = s["system"]
+        lines.append(f"| {name} | {sys_['model']} d = {sys_['dim']} z = {sys_['z']} | {by_W} | "
+                     f"{pm(s.get('Kc_over_rho_inf'), s.get('Kc_over_rho_inf_err'))} |")
+    return "\n".join(lines)
+
+
 def _order_rows(curves: dict[str, pd.DataFrame], W: int, direction: int | None
                 ) -> tuple[list[str], str]:
     """Table rows of both conventions at ``W`` and ``direction`` (None: both pooled, the
@@ -166,6 +180,7 @@ def block(results: Path) -> str:
     return "\n\n".join([BEGIN, "### What was run", provenance_table(found),
                         "### The critical point by size", critical_by_size(found),
                         "### Fitted and published values", values_table(found),
+                        "### K_c/ρ by model (Fig. 7b)", kc_by_model(found),
                         "### Dilution order", dilution_order(results),
                         "### γc against z", connectivity(results), END])
 
