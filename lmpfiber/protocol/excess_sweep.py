@@ -8,8 +8,9 @@
   ``converged = False`` and ``K`` NaN, and the sweep goes on from it (near a saddle FIRE and
   Newton can crawl above ftol for 1e6 iterations while the stress is known to 4 digits). A
   sweep step that neither converges nor resolves its stress ends that sweep, not the sample;
-  so does one that stretches a bond to half the box width (``MinimumImageError``: a network
-  torn apart at large strain, whose periodic images are no longer defined).
+  so does one that stretches a bond beyond the engine's reach (:data:`SWEEP_ENDS`: half the
+  box width, where periodic images are no longer defined, or LAMMPS's ghost-atom shell), as
+  a network torn apart at large strain can.
 * **K_c = K at gamma_c+** (:func:`critical_modulus`): the one-sided difference between the two
   converged sweep points nearest gamma_c (Dgamma = 1e-6 and 1.33e-6 by default). It uses
   rigid states only, so the small error of gamma_c does not enter; its bias is
@@ -22,9 +23,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConvergenceError, MinimumImageError
+from ..errors import ConvergenceError, LostAtomsError, MinimumImageError
 from ..physics.shear import differential_modulus
 from .runner import Runner
+
+#: Errors of a sweep step that end the sweep (the states before it stand), not the sample.
+SWEEP_ENDS = (ConvergenceError, MinimumImageError, LostAtomsError)
 
 
 def sweep_from(runner: Runner, direction: int, gamma_c: float, excess: np.ndarray,
@@ -37,7 +41,7 @@ def sweep_from(runner: Runner, direction: int, gamma_c: float, excess: np.ndarra
         try:
             step, _ = runner.relaxed(gamma_c + direction * float(d), "sweep", direction,
                                      resolved=True)
-        except (ConvergenceError, MinimumImageError) as err:  # gamma_c, states so far stand
+        except SWEEP_ENDS as err:
             return at_critical, str(err)
         if step.converged:
             converged += 1

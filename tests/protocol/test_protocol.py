@@ -13,8 +13,8 @@ import pytest
 from lmpfiber.engines.base import StepResult
 from lmpfiber.engines.lammps import LammpsShear, Minimizer
 from lmpfiber.engines.reference import ReferenceShear
-from lmpfiber.errors import (ConvergenceError, DataFileError, MinimumImageError,
-                             MixedCodeWarning, ParameterError)
+from lmpfiber.errors import (ConvergenceError, DataFileError, LostAtomsError,
+                             MinimumImageError, MixedCodeWarning, ParameterError)
 from lmpfiber.models import triangular
 from lmpfiber.physics.conventions import force_floor
 from lmpfiber.physics.network import Box, Network
@@ -283,25 +283,25 @@ def test_unconverged_sweep_state_with_resolved_stress_is_kept(small, point):
 
 
 class _Torn(Analytic):
-    """The k-th step_to stretches a bond to half the box width (a network torn apart)."""
+    """The k-th step_to stretches a bond beyond the engine's reach (a network torn apart)."""
 
-    def __init__(self, *args, torn: int, **kwargs):
+    def __init__(self, *args, torn: int, error: type, **kwargs):
         super().__init__(*args, **kwargs)
-        self.torn = torn
+        self.torn, self.error = torn, error
 
     def step_to(self, gamma: float, loosen: float = 1.0) -> StepResult:
         result = super().step_to(gamma, loosen)
         if len(self.steps) == self.torn:
-            raise MinimumImageError("a bond stretched to 3.1, half the box width (6) or more",
-                                    gamma=gamma)
+            raise self.error("a bond stretched to 3.1, beyond the engine's reach", gamma=gamma)
         return result
 
 
-def test_a_bond_at_half_the_box_width_ends_that_sweep_and_keeps_the_rest(small):
+@pytest.mark.parametrize("error", [MinimumImageError, LostAtomsError])
+def test_a_bond_beyond_the_engine_s_reach_ends_that_sweep_and_keeps_the_rest(small, error):
     protocol = Protocol(retries=0, bisections=3, excess_min=1e-3, settle=None)
     whole = run_sample(Analytic(small, 0.05, 0.1), protocol)
     # step_to 1-6 bracket, 7-9 bisect, 10.. the positive sweep: its third point tears
-    run = run_sample(_Torn(small, 0.05, 0.1, torn=12), protocol)
+    run = run_sample(_Torn(small, 0.05, 0.1, torn=12, error=error), protocol)
     pos, neg = run.critical[1], run.critical[-1]
     assert pos.sweep_stop.startswith("a bond stretched to 3.1") and neg.sweep_stop is None
     assert pos.gamma_c == whole.critical[1].gamma_c and pos.K_c == whole.critical[1].K_c
