@@ -27,6 +27,8 @@ from ..errors import DataFileError, ParameterError
 REQUIRED = ("W", "seed", "gamma_c")
 #: Key of a system: model name, dimension, target connectivity (NaN if undiluted).
 SYSTEM_KEYS = ("model", "dim", "z")
+#: The paper's model name of triangular networks whose table says ``phantom`` (Sec. II).
+PHANTOM = "phantomized triangular"
 #: Key of one curve: a sample sheared one way (and, for bending samples, one kappa).
 CURVE_KEYS = SYSTEM_KEYS + ("W", "seed", "direction", "kappa")
 #: Per-sample columns carried by :func:`samples` when present.
@@ -53,7 +55,8 @@ def load_table(source: Source | list[Source] | tuple[Source, ...]) -> pd.DataFra
     pandas.DataFrame
         The table with ``W``, ``seed`` and ``direction`` (from the sign of gamma_c where
         absent) as integers, ``kappa`` (0 where absent) as float, the system keys (``model``
-        "unknown", ``dim`` 2 and ``z`` NaN where absent), and ``excess`` =
+        "unknown", ``dim`` 2 and ``z`` NaN where absent; triangular networks with ``phantom``
+        true are the model :data:`PHANTOM`), and ``excess`` =
         direction (gamma - gamma_c) where only ``gamma`` is given.
     """
     if isinstance(source, (list, tuple)):
@@ -78,6 +81,9 @@ def load_table(source: Source | list[Source] | tuple[Source, ...]) -> pd.DataFra
     table["kappa"] = table["kappa"].fillna(0.0).astype(float) if "kappa" in table else 0.0
     for key, default in zip(SYSTEM_KEYS, ("unknown", 2, np.nan)):
         table[key] = table[key].fillna(default) if key in table else default
+    if "phantom" in table:  # a model of its own, from the triangular generator
+        phantom = table["phantom"].fillna(False).astype(bool) & table["model"].eq("triangular")
+        table.loc[phantom, "model"] = PHANTOM
     table["dim"] = table["dim"].astype(int)
     table["z"] = table["z"].astype(float)
     if "excess" not in table and "gamma" in table:

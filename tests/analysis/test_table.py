@@ -60,6 +60,12 @@ def test_a_list_of_tables_is_one_table_and_a_curve_may_come_from_one_only(tmp_pa
         load_table([])
 
 
+def test_phantomized_triangular_networks_are_a_model_of_their_own():
+    both = load_table([_table().assign(phantom=False), _table().assign(phantom=True)])
+    assert sorted(both["model"].unique()) == ["phantomized triangular", "triangular"]
+    assert load_table(_table().assign(phantom=False))["model"].eq("triangular").all()
+
+
 def test_a_folder_is_read_by_load_records(tmp_path, monkeypatch):
     seen = []
 
