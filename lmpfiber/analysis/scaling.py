@@ -63,10 +63,10 @@ class FiniteSizeScaling:
     ``f_collapse``, ``lambda``, ``q1``.., ``hyperscaling_f`` = f - (d nu - 2), ``f_W<W>``,
     ``f_fixed_W<W>``, ``nu_hyperscaling`` and ``f_hyperscaling``: nu and f self-consistent
     with hyperscaling, as the paper takes them, whatever nu the rest uses), ``nu_source``
-    ("collapse", "hyperscaling" or "fixed"), ``collapse_quality`` (S of each collapse at the optimum), ``per_curve`` (f of every curve
-    in both windows), ``means`` (the collapse data by W: Dgamma, mean, sem) and ``ensemble``
-    (column -> (Dgamma, {W: Mean}) of ``dK`` = K - K_c, ``dGamma``, ``M1``..``M3``), which the
-    figures draw.
+    ("collapse", "hyperscaling" or "fixed"), ``collapse_quality`` (S of each collapse at the
+    optimum), ``per_curve`` (f of every curve in both windows), ``means`` (the collapse data
+    by W: Dgamma, mean, sem) and ``ensemble`` (column -> (Dgamma, {W: Mean}) of ``dK`` =
+    K - K_c, ``dGamma``, ``M1``..``M3``), which the figures draw.
     """
 
     def __init__(self, sweep: pd.DataFrame, dim: int, *,
