@@ -56,15 +56,20 @@ def values_table(found: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def _system(s: dict) -> str:
+    sys_ = s["system"]
+    return f"{sys_['model']} d = {sys_['dim']} z = {sys_['z']}"
+
+
 def provenance_table(found: dict[str, dict]) -> str:
     """Per study: the system, sizes and seeds, samples, CPU hours, code digests."""
     lines = ["| study | system | W (seeds) | samples | CPU hours | code |",
              "|---|---|---|---|---|---|"]
     for name, s in found.items():
-        sys_, p = s["system"], s.get("provenance", {})
+        p = s.get("provenance", {})
         sizes = ", ".join(f"{W} ({n})" for W, n in s["n_seeds_by_W"].items())
         hours = p.get("cpu_hours")
-        lines.append(f"| {name} | {sys_['model']} d = {sys_['dim']} z = {sys_['z']} | {sizes} | "
+        lines.append(f"| {name} | {_system(s)} | {sizes} | "
                      f"{p.get('samples', '—')} | {'—' if hours is None else f'{hours:.3g}'} | "
                      f"{', '.join(p.get('code', [])) or '—'} |")
     return "\n".join(lines)
@@ -91,8 +96,7 @@ def kc_by_model(found: dict[str, dict]) -> str:
         if not means:
             continue
         by_W = ", ".join(f"{W}: {pm(means[W], sems.get(W))}" for W in means)
-        sys_ = s["system"]
-        lines.append(f"| {name} | {sys_['model']} d = {sys_['dim']} z = {sys_['z']} | {by_W} | "
+        lines.append(f"| {name} | {_system(s)} | {by_W} | "
                      f"{pm(s.get('Kc_over_rho_inf'), s.get('Kc_over_rho_inf_err'))} |")
     return "\n".join(lines)
 

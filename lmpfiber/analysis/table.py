@@ -94,10 +94,10 @@ def load_table(source: Source | list[Source] | tuple[Source, ...]) -> pd.DataFra
 def _concatenated(tables: list[pd.DataFrame]) -> pd.DataFrame:
     if not tables:
         raise DataFileError("source: an empty list of tables")
-    keys = [t[list(CURVE_KEYS)].drop_duplicates().assign(part=i) for i, t in enumerate(tables)]
-    shared = pd.concat(keys).duplicated(subset=list(CURVE_KEYS), keep=False)
+    keys = pd.concat([t[list(CURVE_KEYS)].drop_duplicates() for t in tables])
+    shared = keys.duplicated(keep=False)
     if shared.any():
-        first = pd.concat(keys)[shared].iloc[0]
+        first = keys[shared].iloc[0]
         raise DataFileError("source: the same curve is in two of the tables ("
                             + ", ".join(f"{k} = {first[k]}" for k in CURVE_KEYS) + ")")
     return pd.concat(tables, ignore_index=True)

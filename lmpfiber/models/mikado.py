@@ -45,7 +45,7 @@ from scipy.spatial import cKDTree
 from ..errors import ParameterError, check_range
 from ..physics.network import Box, Network
 from .dilution import dilute, merge_collinear, prune_dangling
-from .registry import Option, register
+from .registry import PRUNE_AFTER, Option, register
 
 
 #: Peak memory of generation per expected crosslink (bytes; measured: 1.0-1.2 kB at
@@ -134,8 +134,7 @@ def _merge_short(network: Network, min_segment: float) -> Network:
           Option("density", "mikado: line density N L^2 / W^2 (default 7)"),
           Option("length", "mikado: fiber length L < W/2 (default density / sqrt(pi))"),
           Option("min_segment", "mikado: merge crosslinks closer than this along a fiber"),
-          Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
-                                "order; the final z lies above the target)", None),
+          PRUNE_AFTER,
           summary="random straight fibers of length L crosslinked where they cross",
           memory=lambda p: BYTES_PER_CROSSLINK * expected_crosslinks(p["W"], p["density"],
                                                                      p["length"]))

@@ -40,7 +40,7 @@ from ..engines.lammps.library import new_instance
 from ..engines.lammps.decks import run_deck, set_variables
 from ..physics.network import Box, Network
 from .dilution import dilute, prune_dangling
-from .registry import Option, register
+from .registry import PRUNE_AFTER, Option, register
 
 #: Large-to-small diameter ratio of the 50/50 bidisperse mixture.
 RATIO = 1.4
@@ -321,8 +321,7 @@ def jam(*, W: int, seed: int, dim: int = 2) -> tuple[float, Network]:
 
 
 @register("packing", Option("dim", "packing: dimension (default 2)", int, choices=(2, 3)),
-          Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
-                                "order; the final z lies above the target)", None),
+          PRUNE_AFTER,
           summary="contact network of a jammed bidisperse packing (2D or 3D)",
           memory=lambda p: 40e6 + 20e3 * p["W"] ** p["dim"])  # LAMMPS + per particle, bytes
 def packing(*, W: int, seed: int, dim: int = 2, z: float | None = None,

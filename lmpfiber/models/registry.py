@@ -50,6 +50,11 @@ class Option:
         return self.cli_flag[2:].replace("-", "_")
 
 
+#: The dilution-order switch of every diluted model (:func:`.dilution.dilute`).
+PRUNE_AFTER = Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
+                                    "order; the final z lies above the target)", None)
+
+
 @dataclass(frozen=True)
 class Model:
     """A registered network model: its name, generator, model-specific options and memory

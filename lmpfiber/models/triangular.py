@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..physics.network import Box, Network
 from .dilution import dilute, prune_dangling
-from .registry import Option, register
+from .registry import PRUNE_AFTER, Option, register
 
 _SQRT3_2 = np.sqrt(3.0) / 2.0
 #: Peak memory of generation per lattice site (bytes; measured: 1.5 kB at W = 200 and 400).
@@ -65,8 +65,7 @@ def _lattice_lines(W: int) -> list[tuple[int, np.ndarray]]:
           Option("cut", "triangular: keep system-spanning fibers", None, flag="--no-cut",
                  invert=True),
           Option("phantom", "triangular: phantomize (z <= 4)", None),
-          Option("prune_after", "cut bonds until z, then prune dangling bonds (the paper's "
-                                "order; the final z lies above the target)", None),
+          PRUNE_AFTER,
           summary="diluted (or phantomized) triangular lattice of straight fibers",
           memory=lambda p: BYTES_PER_SITE * p["W"] ** 2)
 def triangular(*, W: int, z: float | None = None, seed: int, cut: bool = True,

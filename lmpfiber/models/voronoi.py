@@ -17,7 +17,7 @@ from scipy.spatial import Voronoi
 from ..errors import ParameterError, check_range
 from ..physics.network import Box, Network
 from .dilution import dilute, prune_dangling
-from .registry import Option, register
+from .registry import PRUNE_AFTER, register
 
 #: Image shifts of the 3 x 3 periodic patch; index 4 is the unshifted box.
 _SHIFTS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=np.int64)
@@ -40,9 +40,7 @@ def _vertex_keys(seeds: np.ndarray, n: int) -> np.ndarray:
     return key.reshape(len(key), 9)
 
 
-@register("voronoi", Option("prune_after", "cut bonds until z, then prune dangling bonds (the "
-                                           "paper's order; the final z lies above the target)",
-                             None),
+@register("voronoi", PRUNE_AFTER,
           summary="edges of the Voronoi tessellation of random seeds",
           memory=lambda p: BYTES_PER_AREA * p["W"] ** 2)
 def voronoi(*, W: float, seed: int, z: float | None = None, prune_after: bool = False
